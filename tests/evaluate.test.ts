@@ -23,7 +23,8 @@ import { readData } from './helpers/data.js';
 
 const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const TINY = join(REPO, 'tests', 'fixtures', 'tiny-model');
-const METRICS = ['mse_h_short', 'mse_h_long', 'foot_skate_cm_s', 'foot_skate_source_cm_s', 'uniform_scale_err', 'cycle_err', 'smoothness'];
+const METRICS = ['mse_h_short', 'mse_h_long', 'foot_skate_cm_s', 'foot_skate_source_cm_s', 'uniform_scale_err', 'cycle_err', 'smoothness',
+  'foot_penetration_cm', 'foot_penetration_max_cm', 'foot_below_floor_frac', 'contact_height_err_cm', 'knee_pop_deg', 'knee_pop_source_deg', 'knee_pop_ratio'];
 
 /** The first n frames of a real file, as BVH text. */
 function cut(name: string, n: number): string {
@@ -96,6 +97,20 @@ describe('evaluate on two short clips', () => {
       else expect(r.cycle_err).toBeLessThan(1e-5);
     }
     expect(report.methods.copy.uniform_scale_err).toBeLessThan(1e-5);
+  });
+
+  it('gives copy on a uniform scaling the source\'s own contact heights and knee angles', () => {
+    for (const r of report.clips.filter((x) => x.method === 'copy' && x.kind === 'uniform')) {
+      expect(Math.abs(r.contact_height_err_cm), `${r.file} ${r.target}`).toBeLessThan(1e-3);
+      expect(r.knee_pop_ratio!, `${r.file} ${r.target}`).toBeCloseTo(1, 3);
+      expect(r.foot_penetration_max_cm).toBeGreaterThanOrEqual(r.foot_penetration_cm);
+    }
+    for (const s of Object.values(report.methods)) {
+      expect(s.foot_penetration_max_cm!).toBeGreaterThanOrEqual(s.foot_penetration_cm!);
+      expect(s.foot_below_floor_frac_max!).toBeGreaterThanOrEqual(s.foot_below_floor_frac!);
+      expect(s.knee_pop_ratio_max!).toBeGreaterThanOrEqual(s.knee_pop_ratio!);
+    }
+    expect(markdownTables(report)).toMatch(/\| copy \| [\d.e-]+ \/ [\d.e-]+ \|/);
   });
 
   it('runs the three.js peer: exact on uniform scales, equal to copy with the rest-pose correction', () => {

@@ -1,8 +1,8 @@
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import {
-  CANONICAL_JOINTS, copyRetarget, footContacts, footSkate, forwardKinematics, height, importBvh, mseHLong, mseHShort,
-  rmsError, shortWindows, smoothnessRatio, type Motion,
+  CANONICAL_JOINTS, contactMetrics, copyRetarget, floorHeight, footContacts, footSkate, forwardKinematics, height, importBvh, mseHLong, mseHShort,
+  kneeAngles, kneePop, rmsError, shortWindows, smoothnessRatio, type Motion,
 } from '../src/index.js';
 import { dataFile } from './helpers/data.js';
 
@@ -67,6 +67,53 @@ describe('foot skate', () => {
     // A fast foot (far above the speed threshold) is not in contact.
     const fast = footContacts(clip((f) => f * 10), H, fps);
     expect(fast.some((c) => c === 1)).toBe(false);
+  });
+});
+
+describe('contact metrics', () => {
+  const F = 31;
+  /** Body at 90 cm; the toes at 2 cm and the feet at 8 cm, still: all in contact, floor 2 cm. */
+  const feet = () => {
+    const p = new Float32Array(F * J * 3);
+    for (let f = 0; f < F; f++) {
+      for (let j = 0; j < J; j++) p[(f * J + j) * 3 + 1] = 90;
+      ['LeftFoot', 'LeftToeBase', 'RightFoot', 'RightToeBase'].forEach((n, k) => {
+        const o = (f * J + CANONICAL_JOINTS.indexOf(n)) * 3;
+        p[o] = 10 * (k - 1.5); p[o + 1] = k % 2 === 0 ? 8 : 2;
+      });
+    }
+    return p;
+  };
+  it('has the known values for a lowered body and a uniform scaling', () => {
+    const src = feet();
+    const c = footContacts(src, 150, 30);
+    expect(floorHeight(src)).toBeCloseTo(2, 6);
+    const scaled = contactMetrics(src.map((x) => x * 1.5), src, c, 1.5);
+    expect(scaled.footPenetrationCm).toBe(0);
+    expect(scaled.footBelowFloorFrac).toBe(0);
+    expect(scaled.contactHeightErrCm).toBeCloseTo(0, 5);
+    expect(scaled.contactFrames).toBe(124);
+    const low = src.map((x, i) => (i % 3 === 1 ? x - 3 : x));
+    const m = contactMetrics(low, src, c, 1);
+    expect(m.footPenetrationCm).toBeCloseTo(3, 5);
+    expect(m.footPenetrationMaxCm).toBeCloseTo(3, 5);
+    expect(m.footBelowFloorFrac).toBeCloseTo(0.5, 9); // the toes; the feet are still 3 cm above
+    expect(m.contactHeightErrCm).toBeCloseTo(0, 5);
+    const none = contactMetrics(src, src, new Uint8Array(F * 4), 1);
+    expect([none.footBelowFloorFrac, none.contactHeightErrCm, none.contactFrames]).toEqual([0, 0, 0]);
+  });
+  it('knee angles: straight is 180, a right angle 90; knee pop is the largest step', () => {
+    const p = new Float32Array(3 * J * 3);
+    const set = (f: number, n: string, v: number[]) => p.set(v, (f * J + CANONICAL_JOINTS.indexOf(n)) * 3);
+    for (let f = 0; f < 3; f++) {
+      for (const side of ['Left', 'Right']) { set(f, `${side}UpLeg`, [0, 90, 0]); set(f, `${side}Leg`, [0, 50, 0]); set(f, `${side}Foot`, [0, 10, 0]); }
+    }
+    set(1, 'LeftFoot', [0, 50, -40]);
+    set(2, 'LeftFoot', [0, 50 - 40 * Math.cos(Math.PI / 6), -40 * Math.sin(Math.PI / 6)]);
+    const a = kneeAngles(p);
+    [180, 180, 90, 180, 150, 180].forEach((v, i) => expect(a[i]).toBeCloseTo(v, 3));
+    expect(kneePop(p)).toBeCloseTo(90, 3);
+    expect(kneePop(p.subarray(0, J * 3))).toBe(0);
   });
 });
 

@@ -6,8 +6,8 @@ import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import {
-  CANONICAL_JOINTS, CANONICAL_PARENTS, buildInputFeatures, copyRetarget, footContacts, footSkate, forwardKinematics,
-  height, hipHeight, mseHLong, mseHShort, resampleMotion, rmsError, smoothnessRatio, type Motion, type Skeleton,
+  CANONICAL_JOINTS, CANONICAL_PARENTS, buildInputFeatures, contactMetrics, copyRetarget, floorHeight, footContacts, footSkate, forwardKinematics,
+  height, hipHeight, kneeAngles, kneePop, mseHLong, targetFloor, mseHShort, resampleMotion, rmsError, smoothnessRatio, type Motion, type Skeleton,
 } from '../src/index.js';
 
 const V = JSON.parse(readFileSync(join(import.meta.dirname, 'fixtures', 'shared_vectors.json'), 'utf8'));
@@ -67,6 +67,25 @@ describe('shared test vectors (Python <-> TypeScript)', () => {
     const s = footSkate(flat(f.target), contacts, f.fps);
     expect(s.cmPerS).toBeCloseTo(f.cmPerSecond, 4);
     expect(s.contactFrames).toBe(f.contactFrames);
+  });
+  it('floor, foot penetration, below-floor fraction and contact height error', () => {
+    const c = V.contact, src = flat(V.footSkate.source);
+    const contacts = footContacts(src, V.footSkate.H, V.footSkate.fps);
+    expect(floorHeight(src)).toBeCloseTo(c.floor, 5);
+    expect(targetFloor(src, c.hipRatio)).toBeCloseTo(c.targetFloor, 5);
+    const m = contactMetrics(flat(c.target), src, contacts, c.hipRatio);
+    expect(m.footPenetrationCm).toBeCloseTo(c.footPenetrationCm, 5);
+    expect(m.footPenetrationMaxCm).toBeCloseTo(c.footPenetrationMaxCm, 5);
+    expect(m.footBelowFloorFrac).toBeCloseTo(c.footBelowFloorFrac, 9);
+    expect(m.contactHeightErrCm).toBeCloseTo(c.contactHeightErrCm, 5);
+    expect(m.contactFrames).toBe(c.contactFrames);
+  });
+  it('knee angles and knee pop', () => {
+    const k = V.kneePop;
+    close(kneeAngles(flat(V.motion.positions)), (k.anglesMotion as number[][]).flat(), 1e-3);
+    close(kneeAngles(flat(V.mseH.positions)), (k.anglesPerturbed as number[][]).flat(), 1e-3);
+    expect(kneePop(flat(V.motion.positions))).toBeCloseTo(k.motion, 2);
+    expect(kneePop(flat(V.mseH.positions))).toBeCloseTo(k.perturbed, 2);
   });
   it('resampling', () => {
     const r = V.resample;

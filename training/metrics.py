@@ -26,6 +26,17 @@ Definitions
   *source's* same joint is in contact of the target joint's horizontal (x, z) speed (central difference, as
   above), in cm/s and in heights/s (divided by H(target)); 0 with ``contactFrames`` 0 when the source has no
   contact.
+- ``floor_height(positions)``: a clip's floor (cm), the FLOOR_PERCENTILE of the per-frame lowest foot or toe joint
+  y (sorted, index ``floor(0.05 (F - 1))``). ``target_floor`` = the source's floor times the hip-height ratio
+  ``k = hip_height(target) / hip_height(source)`` (where the copy puts it).
+- ``contact_metrics(out, source, contacts, k)``: ``footPenetrationCm`` / ``footPenetrationMaxCm``, mean / max over
+  frames of ``max(0, floor_target - min y of the output's foot and toe joints)``; ``footBelowFloorFrac``, the
+  fraction of the source's (joint, t) contacts where the output's joint is more than 1 cm
+  (BELOW_FLOOR_TOLERANCE_CM) below the target floor; ``contactHeightErrCm``, the mean ``|y_out - floor_target|``
+  over those contacts minus ``k`` times the source's mean ``|y_src - floor_source|`` over the same contacts.
+- ``knee_angles(positions)`` ``[F, 2]`` degrees (left, right): the angle at the knee (Leg) between knee -> hip
+  (UpLeg) and knee -> ankle (Foot), 180 = straight; ``knee_pop``: the largest ``|angle[t] - angle[t - 1]|`` over
+  both knees (degrees), reported against the source's own.
 - ``uniform_scale_error``: ``sqrt(mean over frames and joints ||p - p_exact||^2) / H(target)`` where the exact
   answer for the target ``s * offsets`` is the same rotations and the root scaled by s about the first frame's
   horizontal root (the copy retarget's convention: ``(x0 + s (x - x0), s y, z0 + s (z - z0))``). "Root times s"
@@ -60,6 +71,10 @@ CONTACT_SPEED = 0.3
 #: ... and height less than this many heights above the joint's floor (FLOOR_PERCENTILE of its y).
 CONTACT_HEIGHT = 0.06
 FLOOR_PERCENTILE = 0.05
+#: A contacting joint further than this below the target floor counts in ``footBelowFloorFrac`` (cm).
+BELOW_FLOOR_TOLERANCE_CM = 1.0
+#: (hip, knee, ankle) per leg, left then right.
+LEG_CHAINS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "RightFoot"))
 #: Window length of MSE_h "short", and the shortest tail window kept.
 SHORT_WINDOW = 120
 SHORT_MIN_TAIL = 30
@@ -69,7 +84,8 @@ UNIFORM_SCALES = (0.5, 0.8, 1.25, 1.5)
 __all__ = [
     "JOINTS", "PARENTS", "FOOT_JOINTS", "CONTACT_SPEED", "CONTACT_HEIGHT", "SHORT_WINDOW", "UNIFORM_SCALES",
     "height", "hip_height", "rest_positions", "fk", "origin_of", "copy_retarget", "scaled_exact",
-    "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "rms_error", "uniform_scale_error", "cycle_error",
+    "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "FLOOR_PERCENTILE", "BELOW_FLOOR_TOLERANCE_CM",
+    "floor_height", "target_floor", "contact_metrics", "knee_angles", "knee_pop", "rms_error", "uniform_scale_error", "cycle_error",
     "mean_acceleration", "smoothness", "input_features", "definitions",
 ]
 
@@ -196,6 +212,64 @@ def foot_skate(positions_target, contacts_source, fps: float, H_target: float) -
     return {"cmPerSecond": cm, "heightsPerSecond": cm / H_target, "contactFrames": n}
 
 
+def floor_height(positions) -> float:
+    """A clip's floor (cm): FLOOR_PERCENTILE of the per-frame lowest foot or toe joint y; positions ``[F, 22, 3]``."""
+    p = np.asarray(positions, dtype=np.float64)
+    if p.shape[0] == 0:
+        return 0.0
+    return float(_floor(p[:, FOOT_INDICES, 1].min(axis=1)))
+
+
+def target_floor(source_positions, hip_ratio: float) -> float:
+    """The target's floor (cm): ``floor_height(source) * hip_ratio`` (hip_ratio = hip_height(B) / hip_height(A))."""
+    return floor_height(source_positions) * hip_ratio
+
+
+def contact_metrics(positions_out, positions_source, contacts_source, hip_ratio: float) -> dict:
+    """Foot penetration (mean, max; cm), below-floor fraction and contact height error (cm) of an output.
+
+    ``positions_out`` ``[F, 22, 3]`` cm on the target, ``positions_source`` ``[F, 22, 3]`` cm, ``contacts_source``
+    ``[F, 4]`` (foot_contacts of the source), ``hip_ratio`` = hip_height(target) / hip_height(source).
+    """
+    p = np.asarray(positions_out, dtype=np.float64)
+    s = np.asarray(positions_source, dtype=np.float64)
+    if p.shape != s.shape:
+        raise ValueError(f"contact_metrics: shapes differ {p.shape} vs {s.shape}")
+    c = np.asarray(contacts_source, dtype=bool)
+    if c.shape != (p.shape[0], len(FOOT_INDICES)):
+        raise ValueError(f"contact_metrics: contacts have shape {c.shape}, expected {(p.shape[0], len(FOOT_INDICES))}")
+    floor_s = floor_height(s)
+    floor_t = floor_s * hip_ratio
+    pen = np.maximum(0.0, floor_t - p[:, FOOT_INDICES, 1].min(axis=1)) if p.shape[0] else np.zeros(0)
+    y_out = p[:, FOOT_INDICES, 1][c]
+    y_src = s[:, FOOT_INDICES, 1][c]
+    n = int(c.sum())
+    return {
+        "footPenetrationCm": float(pen.mean()) if len(pen) else 0.0,
+        "footPenetrationMaxCm": float(pen.max()) if len(pen) else 0.0,
+        "footBelowFloorFrac": float((y_out < floor_t - BELOW_FLOOR_TOLERANCE_CM).mean()) if n else 0.0,
+        "contactHeightErrCm": float(np.abs(y_out - floor_t).mean() - hip_ratio * np.abs(y_src - floor_s).mean()) if n else 0.0,
+        "contactFrames": n,
+    }
+
+
+def knee_angles(positions) -> np.ndarray:
+    """Knee angles ``[F, 2]`` (left, right) in degrees: at the knee, between knee -> hip and knee -> ankle."""
+    p = np.asarray(positions, dtype=np.float64)
+    out = []
+    for chain in LEG_CHAINS:
+        h, k, a = (JOINTS.index(n) for n in chain)
+        u, v = p[:, h] - p[:, k], p[:, a] - p[:, k]
+        out.append(np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))))
+    return np.stack(out, axis=-1)
+
+
+def knee_pop(positions) -> float:
+    """The largest frame-to-frame change of either knee angle (degrees); 0 below two frames."""
+    a = knee_angles(positions)
+    return float(np.abs(np.diff(a, axis=0)).max()) if a.shape[0] > 1 else 0.0
+
+
 def uniform_scale_error(positions, positions_exact, H_target: float) -> float:
     return rms_error(positions, positions_exact, H_target)
 
@@ -261,6 +335,16 @@ def definitions() -> dict:
                         + ", ".join(str(s) for s in UNIFORM_SCALES),
         "cycle": "RMS world error / H(A) of A -> B -> A against A",
         "smoothness": "mean joint acceleration / H of the output divided by the same of the source",
+        "targetFloor": f"the source's floor (the {FLOOR_PERCENTILE:.0%} percentile over frames of its lowest foot or toe "
+                       "joint's y) times hipHeight(B) / hipHeight(A)",
+        "footPenetration": "mean and max over frames of how far (cm) the output's lowest foot or toe joint is below the "
+                           "target floor",
+        "footBelowFloor": f"fraction of the source's (joint, frame) contacts where the output's joint is more than "
+                          f"{BELOW_FLOOR_TOLERANCE_CM:g} cm below the target floor",
+        "contactHeightErr": "mean |y - target floor| (cm) of the output's contacting joints over the source's contacts, "
+                            "minus the source's own mean |y - floor| over them times hipHeight(B) / hipHeight(A)",
+        "kneePop": "largest frame-to-frame change (degrees) of either knee angle (thigh vs shin at the knee), "
+                   "reported next to the source's",
     }
 
 

@@ -6,6 +6,8 @@
  * - MSE_h short and long against the copy reference on the same target (src/metrics, docs/ARCHITECTURE.md);
  * - foot skate of the output over the source's contact frames, and the source's own skate;
  * - smoothness (mean acceleration of the output / the source's, height-normalised);
+ * - contact metrics against the target floor (foot penetration, below-floor fraction, contact height error) and
+ *   knee pop (largest frame-to-frame knee-angle change) next to the source's;
  * - cycle error A -> B -> A (when the method can go back);
  * - uniform-scale error on targets that are the source scaled by s (exact answer known);
  * - per-joint MSE_h (for the per-joint error figure).
@@ -18,7 +20,8 @@ import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion, Skeleton } from '../skeleton/types.js';
 import {
-  CONTACT_HEIGHT, CONTACT_SPEED, SHORT_WINDOW, footContacts, footSkate, mseHLong, mseHShort, rmsError, smoothnessRatio,
+  BELOW_FLOOR_TOLERANCE_CM, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_WINDOW, contactMetrics, footContacts,
+  footSkate, kneePop, mseHLong, mseHShort, rmsError, smoothnessRatio,
 } from '../metrics/index.js';
 
 export const J = CANONICAL_JOINTS.length;
@@ -62,6 +65,10 @@ export interface PairContext {
   refPositions: Float32Array;
   targetHeight: number;
   targetHipHeight: number;
+  /** hipHeight(target) / hipHeight(source): the target floor is the source's floor times this. */
+  hipRatio: number;
+  /** Knee pop of the source itself, degrees. */
+  sourceKneePopDeg: number;
   /** Foot skate of the source itself over its own contacts, cm/s. */
   sourceSkateCmPerS: number;
   contactFrames: number;
@@ -80,6 +87,7 @@ export function pairContext(source: Motion, target: Skeleton, options: { uniform
   const ctx: PairContext = {
     fps: source.fps, frames: source.frameCount, sourcePositions, sourceHeight, contacts, copy, refPositions,
     targetHeight: height(target), targetHipHeight: hipHeight(target),
+    hipRatio: hipHeight(target) / hipHeight(source.skeleton), sourceKneePopDeg: kneePop(sourcePositions),
     sourceSkateCmPerS: skate.cmPerS, contactFrames: skate.contactFrames,
   };
   if (options.uniformScale !== undefined) ctx.exactPositions = canonicalPositions(uniformExact(source, target, options.uniformScale));
@@ -97,6 +105,17 @@ export interface PairMetrics {
   uniform_scale_err: number | null;
   cycle_err: number | null;
   smoothness: number;
+  /** Mean and max over frames of how far the lowest foot or toe joint is below the target floor, cm. */
+  foot_penetration_cm: number;
+  foot_penetration_max_cm: number;
+  /** Fraction of the source's contacts with the output's joint more than 1 cm below the target floor. */
+  foot_below_floor_frac: number;
+  /** Mean distance of the contacting joints from the target floor minus the source's (scaled), cm. */
+  contact_height_err_cm: number;
+  /** Largest frame-to-frame knee-angle change of the output and of the source (degrees), and their ratio. */
+  knee_pop_deg: number;
+  knee_pop_source_deg: number;
+  knee_pop_ratio: number | null;
   /** MSE_h of the pose alone (every frame's root moved onto the reference's; see {@link perJointPoseMseH}). */
   mse_h_pose: number;
   /** Per-joint MSE_h (long) in canonical joint order. */
@@ -155,6 +174,8 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
   const H = ctx.targetHeight;
   const skate = footSkate(out, ctx.contacts, ctx.fps);
   const pose = perJointPoseMseH(out, ctx.refPositions, H);
+  const contact = contactMetrics(out, ctx.sourcePositions, ctx.contacts, ctx.hipRatio);
+  const pop = kneePop(out);
   return {
     mse_h_short: mseHShort(out, ctx.refPositions, J, H),
     mse_h_long: mseHLong(out, ctx.refPositions, J, H),
@@ -165,6 +186,13 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
     uniform_scale_err: ctx.exactPositions ? rmsError(out, ctx.exactPositions, H) : null,
     cycle_err: cyclePositions ? rmsError(cyclePositions, ctx.sourcePositions, ctx.sourceHeight) : null,
     smoothness: smoothnessRatio(out, H, ctx.sourcePositions, ctx.sourceHeight, ctx.fps),
+    foot_penetration_cm: contact.footPenetrationCm,
+    foot_penetration_max_cm: contact.footPenetrationMaxCm,
+    foot_below_floor_frac: contact.footBelowFloorFrac,
+    contact_height_err_cm: contact.contactHeightErrCm,
+    knee_pop_deg: pop,
+    knee_pop_source_deg: ctx.sourceKneePopDeg,
+    knee_pop_ratio: ctx.sourceKneePopDeg > 0 ? pop / ctx.sourceKneePopDeg : null,
     mse_h_pose: pose.reduce((a, b) => a + b, 0) / pose.length,
     per_joint_mse_h: perJointMseH(out, ctx.refPositions, H),
     per_joint_pose_mse_h: pose,
@@ -200,6 +228,19 @@ export interface MethodSummary {
   uniform_scale_err: number | null;
   cycle_err: number | null;
   smoothness: number | null;
+  /** Contact metrics, means over the target rows (below-floor fraction and contact height error: rows with contacts). */
+  foot_penetration_cm: number | null;
+  /** The largest per-row maximum penetration (cm). */
+  foot_penetration_max_cm: number | null;
+  foot_below_floor_frac: number | null;
+  /** The largest per-row below-floor fraction. */
+  foot_below_floor_frac_max: number | null;
+  contact_height_err_cm: number | null;
+  /** Knee pop (degrees) of the output and of the source, means; the ratio output / source, mean and largest. */
+  knee_pop_deg: number | null;
+  knee_pop_source_deg: number | null;
+  knee_pop_ratio: number | null;
+  knee_pop_ratio_max: number | null;
   /** MSE_h of the pose alone (root removed per frame), mean over the target rows. */
   mse_h_pose: number | null;
   /** Rows (pairs) averaged, and the per-joint errors averaged over them (by joint name). */
@@ -216,6 +257,12 @@ export interface MethodSummary {
 export function meanOf(values: (number | null | undefined)[]): number | null {
   const v = values.filter((x): x is number => typeof x === 'number' && Number.isFinite(x));
   return v.length ? v.reduce((a, b) => a + b, 0) / v.length : null;
+}
+
+/** Largest of the finite numbers (null when none). */
+export function maxOf(values: (number | null | undefined)[]): number | null {
+  const v = values.filter((x): x is number => typeof x === 'number' && Number.isFinite(x));
+  return v.length ? Math.max(...v) : null;
 }
 
 /** Averages per method (see {@link MethodSummary}). Foot skate averages only rows with contact frames. */
@@ -241,6 +288,15 @@ export function summariseMethods(rows: ClipRow[], methods: readonly string[]): R
       uniform_scale_err: meanOf(uni.map((r) => r.uniform_scale_err)),
       cycle_err: meanOf(tgt.map((r) => r.cycle_err)),
       smoothness: meanOf(tgt.map((r) => r.smoothness)),
+      foot_penetration_cm: meanOf(tgt.map((r) => r.foot_penetration_cm)),
+      foot_penetration_max_cm: maxOf(tgt.map((r) => r.foot_penetration_max_cm)),
+      foot_below_floor_frac: meanOf(skate.map((r) => r.foot_below_floor_frac)),
+      foot_below_floor_frac_max: maxOf(skate.map((r) => r.foot_below_floor_frac)),
+      contact_height_err_cm: meanOf(skate.map((r) => r.contact_height_err_cm)),
+      knee_pop_deg: meanOf(tgt.map((r) => r.knee_pop_deg)),
+      knee_pop_source_deg: meanOf(tgt.map((r) => r.knee_pop_source_deg)),
+      knee_pop_ratio: meanOf(tgt.map((r) => r.knee_pop_ratio)),
+      knee_pop_ratio_max: maxOf(tgt.map((r) => r.knee_pop_ratio)),
       mse_h_pose: meanOf(tgt.map((r) => r.mse_h_pose)),
       pairs: tgt.length,
       uniform_pairs: uni.length,
@@ -286,6 +342,11 @@ export function definitions(): Record<string, string | number> {
     uniform_scale_err: `target = source skeleton x s, s in ${UNIFORM_SCALES.join(', ')}; RMS world error / H(target) against the exact answer (same rotations, root x s)`,
     cycle_err: 'A -> B -> A with the same method; RMS world error / H(A)',
     smoothness: 'mean joint acceleration / H(target) of the output over the same of the source / H(source) (1 = as smooth as the source)',
+    target_floor: `the source's floor (the ${FLOOR_PERCENTILE * 100}th percentile over frames of its lowest foot or toe joint's y) x hipHeight(target) / hipHeight(source)`,
+    foot_penetration_cm: 'mean (and _max_cm: max) over frames of how far the output\'s lowest foot or toe joint is below the target floor, cm; methods.*.foot_penetration_max_cm is the largest over rows',
+    foot_below_floor_frac: `fraction of the source's (joint, frame) contacts where the output's joint is more than ${BELOW_FLOOR_TOLERANCE_CM} cm below the target floor; _max: the largest over rows`,
+    contact_height_err_cm: 'mean |y - target floor| of the output\'s contacting joints over the source\'s contacts minus the source\'s own mean |y - floor| x hipHeight(target) / hipHeight(source), cm',
+    knee_pop_deg: 'largest frame-to-frame change of either knee angle (thigh vs shin), degrees; _source_deg: the same of the source; _ratio: output / source (_max: largest over rows)',
     averages: 'methods.*: means over the target rows (uniform rows only for uniform_scale_err); foot skate over rows with contact frames',
     short_window: SHORT_WINDOW,
   };
@@ -313,6 +374,12 @@ export function markdownTables(report: {
   for (const m of methods) {
     const s = report.methods[m];
     lines.push(`| ${m} | ${s.pairs} | ${fmt(s.mse_h_short)} | ${fmt(s.mse_h_long)} | ${fmt(s.mse_h_pose)} | ${fmt(s.foot_skate_cm_s)} (${fmt(s.foot_skate_source_cm_s)}) | ${fmt(s.uniform_scale_err)} | ${fmt(s.cycle_err)} | ${fmt(s.smoothness)} | ${s.frames ? fmt((s.ms * 1000) / s.frames) : '-'} |`);
+  }
+  lines.push('', '| method | foot penetration cm mean / max | below floor frac mean / max | contact height err cm | knee pop deg (source) | knee pop ratio mean / max |');
+  lines.push('|---|---|---|---|---|---|');
+  for (const m of methods) {
+    const s = report.methods[m];
+    lines.push(`| ${m} | ${fmt(s.foot_penetration_cm)} / ${fmt(s.foot_penetration_max_cm)} | ${fmt(s.foot_below_floor_frac)} / ${fmt(s.foot_below_floor_frac_max)} | ${fmt(s.contact_height_err_cm)} | ${fmt(s.knee_pop_deg)} (${fmt(s.knee_pop_source_deg)}) | ${fmt(s.knee_pop_ratio)} / ${fmt(s.knee_pop_ratio_max)} |`);
   }
   const table = (key: 'target' | 'file', title: string) => {
     const by = summariseBy(report.clips, key, methods);

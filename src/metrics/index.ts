@@ -7,6 +7,10 @@ import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 export const SHORT_WINDOW = 120;
 export const CONTACT_SPEED = 0.3; // heights per second
 export const CONTACT_HEIGHT = 0.06; // heights above the clip's floor
+/** The floor of a clip: this percentile (sorted, index floor(q (F - 1))) of a foot joint's y over the clip. */
+export const FLOOR_PERCENTILE = 0.05;
+/** A contacting joint further than this below the target floor counts in `foot_below_floor_frac` (cm). */
+export const BELOW_FLOOR_TOLERANCE_CM = 1;
 export const FOOT_NAMES = ['LeftFoot', 'LeftToeBase', 'RightFoot', 'RightToeBase'] as const;
 
 function checkSame(a: Float32Array, b: Float32Array, what: string): void {
@@ -74,7 +78,7 @@ export function footContacts(positions: Float32Array, H: number, fps: number, J 
     const j = CANONICAL_JOINTS.indexOf(name);
     const ys = new Float32Array(F);
     for (let f = 0; f < F; f++) ys[f] = positions[(f * J + j) * 3 + 1];
-    const floor = percentile(ys, 0.05);
+    const floor = percentile(ys, FLOOR_PERCENTILE);
     for (let f = 0; f < F; f++) {
       const slow = speedAt(positions, J, F, j, f, fps, false) / H < CONTACT_SPEED;
       const low = ys[f] - floor < CONTACT_HEIGHT * H;
@@ -126,4 +130,126 @@ export function meanAcceleration(positions: Float32Array, H: number, fps: number
 export function smoothnessRatio(out: Float32Array, outH: number, src: Float32Array, srcH: number, fps: number, J = CANONICAL_JOINTS.length): number {
   const base = meanAcceleration(src, srcH, fps, J);
   return base > 0 ? meanAcceleration(out, outH, fps, J) / base : 0;
+}
+
+const FOOT_JOINT_INDEX = FOOT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+
+/** Per frame, the y (cm) of the lowest of the four foot and toe joints: `[F]`. */
+function lowestFootY(positions: Float32Array, J: number): Float64Array {
+  const F = positions.length / (J * 3);
+  const out = new Float64Array(F);
+  for (let f = 0; f < F; f++) {
+    let m = Infinity;
+    for (const j of FOOT_JOINT_INDEX) m = Math.min(m, positions[(f * J + j) * 3 + 1]);
+    out[f] = m;
+  }
+  return out;
+}
+
+/**
+ * The floor of a clip (cm): the {@link FLOOR_PERCENTILE} percentile over frames of the lowest foot or toe joint's
+ * y (the same percentile rule {@link footContacts} uses per joint). 0 for an empty clip.
+ * @param positions world positions `[F, 22, 3]`, cm
+ */
+export function floorHeight(positions: Float32Array, J = CANONICAL_JOINTS.length): number {
+  const low = lowestFootY(positions, J);
+  if (!low.length) return 0;
+  const s = Float64Array.from(low).sort();
+  return s[Math.min(s.length - 1, Math.max(0, Math.floor(FLOOR_PERCENTILE * (s.length - 1))))];
+}
+
+/**
+ * The target's floor (cm): the source's {@link floorHeight} times the hip-height ratio
+ * `hipHeight(target) / hipHeight(source)`, which is where the copy retarget puts the source's floor.
+ */
+export function targetFloor(sourcePositions: Float32Array, hipRatio: number, J = CANONICAL_JOINTS.length): number {
+  return floorHeight(sourcePositions, J) * hipRatio;
+}
+
+/** The contact metrics of one output (docs/ARCHITECTURE.md, "Metric definitions"). */
+export interface ContactMetrics {
+  /** Mean over frames of how far (cm) the lowest foot or toe joint is below the target floor (0 when above). */
+  footPenetrationCm: number;
+  /** The same, the largest over frames (cm). */
+  footPenetrationMaxCm: number;
+  /** Fraction of the source's (joint, frame) contacts where the output's joint is > 1 cm below the target floor. */
+  footBelowFloorFrac: number;
+  /**
+   * Mean |y - floor| (cm) of the output's contacting joints over the source's contacts, minus the source's own
+   * mean |y - floor| over the same contacts times the hip-height ratio (0 = as close to the floor as the source).
+   */
+  contactHeightErrCm: number;
+  /** The source's (joint, frame) contact pairs counted (0: the last two metrics are 0). */
+  contactFrames: number;
+}
+
+/**
+ * Foot penetration, below-floor fraction and contact height error of a retarget's output.
+ * @param out the output's world positions `[F, 22, 3]` on the target (cm)
+ * @param source the source's world positions `[F, 22, 3]` (cm)
+ * @param contacts the source's contacts `[F, 4]` ({@link footContacts})
+ * @param hipRatio `hipHeight(target) / hipHeight(source)`
+ */
+export function contactMetrics(out: Float32Array, source: Float32Array, contacts: Uint8Array, hipRatio: number, J = CANONICAL_JOINTS.length): ContactMetrics {
+  checkSame(out, source, 'contactMetrics');
+  const F = out.length / (J * 3);
+  if (contacts.length !== F * 4) throw new Error(`contactMetrics: contacts has ${contacts.length / 4} frames, the positions ${F}`);
+  const floorS = floorHeight(source, J);
+  const floorT = floorS * hipRatio;
+  const low = lowestFootY(out, J);
+  let pen = 0, penMax = 0;
+  for (let f = 0; f < F; f++) {
+    const d = Math.max(0, floorT - low[f]);
+    pen += d;
+    penMax = Math.max(penMax, d);
+  }
+  let n = 0, below = 0, distOut = 0, distSrc = 0;
+  FOOT_JOINT_INDEX.forEach((j, k) => {
+    for (let f = 0; f < F; f++) {
+      if (!contacts[f * 4 + k]) continue;
+      const o = (f * J + j) * 3 + 1;
+      n++;
+      if (out[o] < floorT - BELOW_FLOOR_TOLERANCE_CM) below++;
+      distOut += Math.abs(out[o] - floorT);
+      distSrc += Math.abs(source[o] - floorS);
+    }
+  });
+  return {
+    footPenetrationCm: F ? pen / F : 0,
+    footPenetrationMaxCm: penMax,
+    footBelowFloorFrac: n ? below / n : 0,
+    contactHeightErrCm: n ? (distOut - distSrc * hipRatio) / n : 0,
+    contactFrames: n,
+  };
+}
+
+/** The legs' (hip, knee, ankle) joints: LeftUpLeg, LeftLeg, LeftFoot and RightUpLeg, RightLeg, RightFoot. */
+export const LEG_CHAINS = [['LeftUpLeg', 'LeftLeg', 'LeftFoot'], ['RightUpLeg', 'RightLeg', 'RightFoot']] as const;
+const LEG_INDEX = LEG_CHAINS.map((c) => c.map((n) => CANONICAL_JOINTS.indexOf(n)));
+
+/**
+ * Knee angles `[F, 2]` (left, right) in degrees: the angle at the knee between the thigh (knee -> hip) and the
+ * shin (knee -> ankle); 180 = a straight leg.
+ */
+export function kneeAngles(positions: Float32Array, J = CANONICAL_JOINTS.length): Float64Array {
+  const F = positions.length / (J * 3);
+  const out = new Float64Array(F * 2);
+  for (let f = 0; f < F; f++) {
+    LEG_INDEX.forEach(([h, k, a], side) => {
+      const oh = (f * J + h) * 3, ok = (f * J + k) * 3, oa = (f * J + a) * 3;
+      const ux = positions[oh] - positions[ok], uy = positions[oh + 1] - positions[ok + 1], uz = positions[oh + 2] - positions[ok + 2];
+      const vx = positions[oa] - positions[ok], vy = positions[oa + 1] - positions[ok + 1], vz = positions[oa + 2] - positions[ok + 2];
+      const cross = Math.hypot(uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx);
+      out[f * 2 + side] = (Math.atan2(cross, ux * vx + uy * vy + uz * vz) * 180) / Math.PI;
+    });
+  }
+  return out;
+}
+
+/** Knee pop (degrees): the largest frame-to-frame change of either knee's angle ({@link kneeAngles}); 0 below 2 frames. */
+export function kneePop(positions: Float32Array, J = CANONICAL_JOINTS.length): number {
+  const a = kneeAngles(positions, J);
+  let m = 0;
+  for (let i = 2; i < a.length; i++) m = Math.max(m, Math.abs(a[i] - a[i - 2]));
+  return m;
 }

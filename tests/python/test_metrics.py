@@ -136,6 +136,45 @@ def test_sliding_foot_has_the_speed_it_slides_at():
     assert none["cmPerSecond"] == 0.0 and none["contactFrames"] == 0
 
 
+def test_contact_metrics_known_values():
+    src = _feet()  # toes at 2 cm, feet at 8 cm, all in contact: floor 2 cm
+    c = M.foot_contacts(src, 30.0, 150.0)
+    assert M.floor_height(src) == pytest.approx(2.0) and M.target_floor(src, 1.5) == pytest.approx(3.0)
+    # the copy of a uniform scaling: nothing below the floor, contacts as far from it as the source's (scaled)
+    m = M.contact_metrics(src * 1.5, src, c, 1.5)
+    assert m["footPenetrationCm"] == 0.0 and m["footBelowFloorFrac"] == 0.0
+    assert m["contactHeightErrCm"] == pytest.approx(0.0, abs=1e-12) and m["contactFrames"] == 124
+    # the whole body 3 cm lower: every frame 3 cm below; the toes (half the contacts) more than 1 cm below;
+    # the toes 3 cm further from the floor, the feet 3 cm closer: no change in the mean distance
+    low = src.copy()
+    low[:, :, 1] -= 3.0
+    m = M.contact_metrics(low, src, c, 1.0)
+    assert m["footPenetrationCm"] == pytest.approx(3.0) and m["footPenetrationMaxCm"] == pytest.approx(3.0)
+    assert m["footBelowFloorFrac"] == pytest.approx(0.5) and m["contactHeightErrCm"] == pytest.approx(0.0)
+    # 0.9 cm lower is within the 1 cm tolerance; one frame 5 cm lower is the max
+    low = src.copy()
+    low[:, :, 1] -= 0.9
+    low[7, :, 1] -= 4.1
+    m = M.contact_metrics(low, src, c, 1.0)
+    assert m["footBelowFloorFrac"] == pytest.approx(2 / 124) and m["footPenetrationMaxCm"] == pytest.approx(5.0)
+    none = M.contact_metrics(src, src, np.zeros_like(c), 1.0)
+    assert none["footBelowFloorFrac"] == 0.0 and none["contactHeightErrCm"] == 0.0 and none["contactFrames"] == 0
+
+
+def test_knee_angles_and_pop():
+    p = np.zeros((3, 22, 3))
+    h, k, a = (M.JOINTS.index(n) for n in M.LEG_CHAINS[0])
+    p[:, h] = [0.0, 90.0, 0.0]
+    p[:, k] = [0.0, 50.0, 0.0]
+    p[0, a] = [0.0, 10.0, 0.0]  # straight: 180
+    p[1, a] = [0.0, 50.0, -40.0]  # bent at a right angle: 90
+    p[2, a] = [0.0, 50.0 - 40.0 * np.cos(np.radians(30)), -40.0 * np.sin(np.radians(30))]  # 150
+    right = [M.JOINTS.index(n) for n in M.LEG_CHAINS[1]]
+    p[:, right[0]], p[:, right[1]], p[:, right[2]] = [0, 90, 0], [0, 50, 0], [0, 10, 0]
+    np.testing.assert_allclose(M.knee_angles(p), [[180, 180], [90, 180], [150, 180]], atol=1e-9)
+    assert M.knee_pop(p) == pytest.approx(90.0) and M.knee_pop(p[:1]) == 0.0
+
+
 def test_smoothness_of_a_noisy_copy_is_worse():
     rot, root, off = _clip()
     pos = M.fk(rot, root, off)
