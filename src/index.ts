@@ -25,3 +25,4 @@ export { lockFeet, sourceFootContacts } from './retarget/footlock.js';
 export * from './retarget/resample.js';
 export * from './model/index.js';
 export * from './metrics/index.js';
+export * from './gltf/index.js';

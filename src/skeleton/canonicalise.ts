@@ -27,6 +27,8 @@ export interface CanonicaliseOptions {
   /** Name of the rig (file name), used in errors and reports. */
   name?: string;
   mappingOverride?: MappingOverride;
+  /** A mapping the file declares (canonical -> file joint name, e.g. VRM's humanoid bones), used instead of the name search. */
+  humanoid?: Record<string, string>;
 }
 
 const sub = (a: ArrayLike<number>, i: number, b: ArrayLike<number>, k: number): Vec3 =>
@@ -109,6 +111,7 @@ export function buildCanonicalRig(motion: Motion, options: CanonicaliseOptions =
   const fileSkeleton: Skeleton = { ...motion.skeleton, offsets: fileRestOffsets(motion) };
   const { fileJoint, report } = mapJoints(fileSkeleton, {
     override: options.mappingOverride,
+    humanoid: options.humanoid,
     fileName: options.name,
     lossyAngles: maxLocalAngles(motion),
   });

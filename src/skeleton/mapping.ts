@@ -137,10 +137,12 @@ function lowestCommonAncestor(h: Hierarchy, a: number, b: number): number {
  * @param options.override manual choices applied after the automatic mapping
  * @param options.fileName named in errors
  * @param options.lossyAngles max rotation (deg) seen per file joint, to report lossy in-between joints
+ * @param options.humanoid a mapping the file itself declares (canonical name -> file joint name, e.g. a VRM
+ *   humanoid bone map): used instead of the name search; canonical joints it leaves out are virtual
  */
 export function mapJoints(
   skeleton: Skeleton,
-  options: { override?: MappingOverride; fileName?: string; lossyAngles?: Float32Array } = {},
+  options: { override?: MappingOverride; fileName?: string; lossyAngles?: Float32Array; humanoid?: Record<string, string> } = {},
 ): JointMapping {
   const h = hierarchyOf(skeleton);
   const J = h.names.length;
@@ -149,6 +151,17 @@ export function mapJoints(
   };
   const all = Array.from({ length: J }, (_, j) => j);
   const m = new Map<string, number>();
+  if (options.humanoid) {
+    for (const [canon, name] of Object.entries(options.humanoid)) {
+      const j = h.names.indexOf(name);
+      if (!CANONICAL_JOINTS.includes(canon)) fail(`humanoid map: '${canon}' is not a canonical joint`);
+      if (j < 0) fail(`humanoid map: joint '${name}' for ${canon} is not in the skeleton`);
+      m.set(canon, j);
+    }
+    applyOverride(h, m, options.override, fail);
+    checkAncestry(h, m, fail);
+    return buildReport(h, m, m.get('Hips') ?? 0, options.lossyAngles);
+  }
 
   let hips = findNamed(h, all, HIPS_ALIASES);
   if (hips < 0) hips = 0;

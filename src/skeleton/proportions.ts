@@ -69,7 +69,9 @@ export function scaleRig(rig: CanonicalRig, p: Proportions, name?: string): Cano
     rotations: new Float32Array(nJ * 4).map((_, i) => (i % 4 === 0 ? 1 : 0)),
     rootPositions: offsets.slice(0, 3),
   };
-  const next = buildCanonicalRig(rest, { name: name ?? rig.name, mappingOverride: rig.report.mapping });
+  // The rig's own mapping as it stands (the name search may not find it again, e.g. a VRM bone map).
+  const humanoid = Object.fromEntries(Object.entries(rig.report.mapping).filter((e): e is [string, string] => e[1] !== null));
+  const next = buildCanonicalRig(rest, { name: name ?? rig.name, humanoid });
   next.report = { ...next.report, lossy: rig.report.lossy };
   if (rig.source) next.source = { ...rig.source, bvh: scaledTemplate(rig.source.bvh, jointFactor) };
   return next;

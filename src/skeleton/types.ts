@@ -66,4 +66,6 @@ export interface CanonicalRig {
   report: MappingReport;
   /** The BVH the rig came from (its hierarchy is the template for writing this rig) and its unit scale to cm. */
   source?: { bvh: import('../bvh/types.js').BvhFile; units: string; scale: number };
+  /** Set for a rig read from a glTF/VRM character (`rigFromGltf`): how its joints sit in the file's nodes. */
+  character?: import('../gltf/rig.js').GltfCharacter;
 }
