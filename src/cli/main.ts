@@ -2,29 +2,31 @@
 /**
  * The tdcn-retarget command line.
  *
- *   tdcn-retarget inspect SRC.bvh [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
- *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|PRESET -o OUT.bvh [--method tdcn|copy] [--model DIR] [--lock-feet]
+ *   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
+ *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model DIR] [--lock-feet]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
  *
  * Errors go to stderr as one line naming the file and the problem; the exit code is 1 (2 for usage errors).
  */
 import { readFileSync, realpathSync, writeFileSync } from 'node:fs';
-import { dirname, resolve } from 'node:path';
+import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
-  BvhError, MappingError, TARGET_PRESETS, copyRetarget, createRetargeter, exportBvh, forwardKinematics, height,
-  hipHeight, importBvh, loadBundle, lockFeet, parseBvh, presetRig, rigFromBvh, sourceFootContacts, type CanonicalRig,
+  BvhError, GltfError, MappingError, TARGET_PRESETS, addAnimationToGltf, copyRetarget, createRetargeter, exportBvh, forwardKinematics, height,
+  hipHeight, importBvh, loadBundle, lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig,
   type ImportedClip, type Units,
 } from '../index.js';
 
 class UsageError extends Error {}
 
 const USAGE = `usage:
-  tdcn-retarget inspect SRC.bvh [--json] [--positions] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
-  tdcn-retarget retarget SRC.bvh --target TGT.bvh|PRESET -o OUT.bvh [--method tdcn|copy] [--model DIR] [--window N]
+  tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
+  tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb
+                         [--method tdcn|copy] [--model DIR] [--window N]
                          [--lock-feet]   (move the root so planted feet do not slide)
+                         (-o OUT.glb: the character with the animation; needs a character target)
   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]
   tdcn-retarget presets`;
 
@@ -51,6 +53,40 @@ function readText(path: string): string {
     const err = e as NodeJS.ErrnoException;
     throw new Error(`${path}: cannot read file (${err.code ?? err.message})`);
   }
+}
+
+/** A skinned glTF character file (.glb, .gltf, .vrm). */
+const CHARACTER_FILE = /\.(glb|gltf|vrm)$/i;
+
+function readBytes(path: string): Uint8Array {
+  try {
+    return new Uint8Array(readFileSync(path));
+  } catch (e) {
+    const err = e as NodeJS.ErrnoException;
+    throw new Error(`${path}: cannot read file (${err.code ?? err.message})`);
+  }
+}
+
+/** A character file and, for a .gltf, the separate files its buffers and images name (read next to it). */
+function readCharacter(path: string): { bytes: Uint8Array; resources: Record<string, Uint8Array> } {
+  const bytes = readBytes(path);
+  const resources: Record<string, Uint8Array> = {};
+  if (/\.gltf$/i.test(path)) {
+    let json: { buffers?: { uri?: string }[]; images?: { uri?: string }[] };
+    try { json = JSON.parse(new TextDecoder().decode(bytes)); } catch { return { bytes, resources }; } // rigFromGltf names the error
+    for (const item of [...(json.buffers ?? []), ...(json.images ?? [])]) {
+      if (!item.uri || item.uri.startsWith('data:')) continue;
+      const rel = decodeURIComponent(item.uri);
+      try { resources[rel] = new Uint8Array(readFileSync(join(dirname(path), rel))); } catch { /* rigFromGltf names the missing file */ }
+    }
+  }
+  return { bytes, resources };
+}
+
+async function loadCharacter(path: string, mappingOverride?: Record<string, string | null>) {
+  const { bytes, resources } = readCharacter(path);
+  const rig = await rigFromGltf(bytes, { fileName: path, resources, mappingOverride });
+  return { bytes, resources, rig };
 }
 
 function unitsOption(v: unknown): Units | undefined {
@@ -108,11 +144,52 @@ function nested(a: Float32Array, frames: number, joints: number): number[][][] {
   return out;
 }
 
-function cmdInspect(argv: string[]): void {
+/** The mapping report of a character file (its skeleton; a character has no motion to report). */
+async function inspectCharacter(path: string, json: boolean, mappingOverride?: Record<string, string | null>): Promise<void> {
+  const { rig } = await loadCharacter(path, mappingOverride);
+  const ch = rig.character!;
+  const info = {
+    file: path,
+    kind: 'character',
+    humanoidMap: ch.humanoid,
+    joints: rig.skeleton.names,
+    mapping: rig.report.mapping,
+    virtual: rig.report.virtual,
+    collapsed: rig.report.collapsed,
+    ignored: rig.report.ignored,
+    fileJoints: rig.fileSkeleton.names.length,
+    heightCm: round(height(rig.skeleton), 3),
+    hipHeightCm: round(hipHeight(rig.skeleton), 3),
+    bindPoseErrorCm: ch.bindPoseErrorCm === null ? null : round(ch.bindPoseErrorCm, 4),
+    warnings: ch.warnings,
+  };
+  if (json) {
+    process.stdout.write(JSON.stringify(info) + '\n');
+    return;
+  }
+  const from = ch.humanoid === 'names' ? 'joint names' : `the ${ch.humanoid === 'vrm0' ? 'VRM 0.x' : 'VRM 1.0'} humanoid bone map`;
+  const lines = [
+    `${path}: character, ${info.fileJoints} skeleton joints, mapped from ${from}`,
+    `height H = ${info.heightCm} cm, hip height = ${info.hipHeightCm} cm` +
+      (info.bindPoseErrorCm === null ? '' : `, node pose vs bind pose ${info.bindPoseErrorCm} cm`),
+    'mapping (canonical <- file joint):',
+    ...rig.skeleton.names.map((n) => `  ${n.padEnd(14)} <- ${rig.report.mapping[n] ?? '(virtual)'}`),
+  ];
+  if (info.collapsed.length) lines.push(`collapsed (folded into the joint below): ${info.collapsed.join(', ')}`);
+  if (info.ignored.length) lines.push(`ignored: ${info.ignored.join(', ')}`);
+  for (const w of info.warnings) lines.push(`warning: ${w}`);
+  process.stdout.write(lines.join('\n') + '\n');
+}
+
+async function cmdInspect(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     json: { type: 'boolean' }, positions: { type: 'boolean' }, units: { type: 'string' }, map: { type: 'string', multiple: true },
   });
-  if (positionals.length !== 1) throw new UsageError('inspect takes one BVH file');
+  if (positionals.length !== 1) throw new UsageError('inspect takes one BVH or character file');
+  if (CHARACTER_FILE.test(positionals[0])) {
+    if (values.positions) throw new UsageError('--positions needs a BVH clip; a character has no motion');
+    return inspectCharacter(positionals[0], !!values.json, mapOption(values.map));
+  }
   const imp = load(positionals[0], unitsOption(values.units), mapOption(values.map));
   const { clip, rig } = imp;
   const info = {
@@ -149,12 +226,22 @@ function cmdInspect(argv: string[]): void {
   process.stdout.write(lines.join('\n') + '\n');
 }
 
-function targetRig(spec: string, units?: Units): CanonicalRig {
-  if (TARGET_PRESETS.some((p) => p.name === spec)) return presetRig(spec);
-  if (!/\.bvh$/i.test(spec)) {
-    throw new UsageError(`--target '${spec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')})`);
+interface Target {
+  rig: CanonicalRig;
+  /** The character file (and a .gltf's separate files) when the target is a character. */
+  character?: { bytes: Uint8Array; resources: Record<string, Uint8Array> };
+}
+
+async function targetRig(spec: string, units?: Units): Promise<Target> {
+  if (TARGET_PRESETS.some((p) => p.name === spec)) return { rig: presetRig(spec) };
+  if (CHARACTER_FILE.test(spec)) {
+    const { bytes, resources, rig } = await loadCharacter(spec);
+    return { rig, character: { bytes, resources } };
   }
-  return rigFromBvh(parseBvh(readText(spec), { fileName: spec }), { fileName: spec, units });
+  if (!/\.bvh$/i.test(spec)) {
+    throw new UsageError(`--target '${spec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character`);
+  }
+  return { rig: rigFromBvh(parseBvh(readText(spec), { fileName: spec }), { fileName: spec, units }) };
 }
 
 async function cmdRetarget(argv: string[]): Promise<void> {
@@ -165,13 +252,16 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   });
   if (positionals.length !== 1) throw new UsageError('retarget takes one source BVH file');
   if (!values.target) throw new UsageError('retarget needs --target TGT.bvh or a preset name');
-  if (!values.out) throw new UsageError('retarget needs -o OUT.bvh');
+  if (!values.out) throw new UsageError('retarget needs -o OUT.bvh (or OUT.glb for a character target)');
+  const outGlb = /\.glb$/i.test(values.out as string);
   const method = (values.method as string | undefined) ?? 'tdcn';
   if (method !== 'tdcn' && method !== 'copy') throw new UsageError(`--method must be tdcn or copy, got '${method}'`);
   const windowSize = values.window === undefined ? undefined : Number(values.window);
   if (windowSize !== undefined && !(Number.isInteger(windowSize) && windowSize > 0)) throw new UsageError('--window must be a positive integer');
   const src = load(positionals[0], unitsOption(values.units));
-  const rig = targetRig(values.target as string);
+  const target = await targetRig(values.target as string);
+  const rig = target.rig;
+  if (outGlb && !target.character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh for BVH and preset targets');
   let motion;
   if (method === 'copy') {
     motion = copyRetarget(src.clip, rig.skeleton);
@@ -187,7 +277,9 @@ async function cmdRetarget(argv: string[]): Promise<void> {
     motion = result.motion;
   }
   if (values['lock-feet']) motion = lockFeet(motion, sourceFootContacts(src.clip));
-  writeFileSync(values.out as string, exportBvh(motion, rig));
+  writeFileSync(values.out as string, outGlb
+    ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name: positionals[0].split(/[\\/]/).pop()!.replace(/\.bvh$/i, '') })
+    : exportBvh(motion, rig));
   if (!values.quiet) {
     process.stderr.write(`wrote ${values.out} (${motion.frameCount} frames, ${method}${values['lock-feet'] ? ', feet locked' : ''}, target ${rig.name})\n`);
   }
@@ -221,7 +313,7 @@ export async function main(argv: string[]): Promise<number> {
   const [cmd, ...rest] = argv;
   try {
     switch (cmd) {
-      case 'inspect': cmdInspect(rest); break;
+      case 'inspect': await cmdInspect(rest); break;
       case 'retarget': await cmdRetarget(rest); break;
       case 'canonical': cmdCanonical(rest); break;
       case 'presets': cmdPresets(); break;
@@ -236,7 +328,7 @@ export async function main(argv: string[]): Promise<number> {
       process.stderr.write(`tdcn-retarget: ${e.message}\n${USAGE}\n`);
       return 2;
     }
-    const known = e instanceof BvhError || e instanceof MappingError;
+    const known = e instanceof BvhError || e instanceof MappingError || e instanceof GltfError;
     const msg = e instanceof Error ? e.message : String(e);
     process.stderr.write(`tdcn-retarget: ${known ? '' : 'error: '}${msg}\n`);
     return 1;
