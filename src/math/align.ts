@@ -4,8 +4,11 @@
 import type { Quat, Vec3 } from './quat.js';
 import { qfromUnitVectors, qnormalize } from './quat.js';
 
-/** Largest-eigenvalue eigenvector of a symmetric 4x4 matrix (cyclic Jacobi; row-major input, not modified). */
-function principalEigenvector4(a: number[]): number[] {
+/**
+ * Eigen-decomposition of a symmetric 4x4 matrix (cyclic Jacobi; row-major input, not modified).
+ * Returns the eigenvalues and the eigenvectors as the columns of the row-major `vectors`.
+ */
+function eigenSymmetric4(a: number[]): { values: number[]; vectors: number[] } {
   const A = a.slice();
   const V = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1];
   for (let sweep = 0; sweep < 50; sweep++) {
@@ -37,14 +40,43 @@ function principalEigenvector4(a: number[]): number[] {
       }
     }
   }
-  let best = 0;
-  for (let i = 1; i < 4; i++) if (A[i * 5] > A[best * 5]) best = i;
-  return [V[best], V[4 + best], V[8 + best], V[12 + best]];
+  return { values: [A[0], A[5], A[10], A[15]], vectors: V };
+}
+
+/**
+ * Relative width of the top eigenvalue's cluster: eigenvalues of Horn's matrix lie in [-W, W] (W = the sum of
+ * the weights, the vectors being unit), and Jacobi leaves errors near 1e-11 W, so eigenvalues closer than
+ * this to the largest are taken as equal (the best fit is then not unique).
+ */
+const TIE_TOLERANCE = 1e-7;
+
+/**
+ * The unit quaternion of the top eigenspace nearest the identity: the projection of (1, 0, 0, 0) onto the span
+ * of the eigenvectors whose eigenvalue ties with the largest (or, when the identity is orthogonal to it, of
+ * the next basis quaternion). With a unique top eigenvalue this is its eigenvector; with ties it is the
+ * smallest rotation among the equally good fits, whatever rounding noise decided the Jacobi order.
+ */
+function topEigenspaceNearestIdentity(values: number[], V: number[], scale: number): number[] {
+  const top = Math.max(...values);
+  const tied = [0, 1, 2, 3].filter((i) => values[i] >= top - TIE_TOLERANCE * scale);
+  for (let basis = 0; basis < 4; basis++) {
+    const q = [0, 0, 0, 0];
+    for (const i of tied) {
+      const c = V[basis * 4 + i]; // <e_basis, v_i>
+      for (let k = 0; k < 4; k++) q[k] += c * V[k * 4 + i];
+    }
+    if (Math.hypot(q[0], q[1], q[2], q[3]) > 0.1) return q;
+  }
+  // Unreachable: the projections of the four basis vectors onto a non-empty subspace cannot all be short.
+  const i = tied[0];
+  return [V[i], V[4 + i], V[8 + i], V[12 + i]];
 }
 
 /**
  * Rotation R minimising sum_i w_i |R from_i - to_i|^2 for unit vectors. With one pair it is the minimal
- * rotation between them; with none, the identity.
+ * rotation between them; with none, the identity. Where several rotations fit equally well (all `from`
+ * directions on one line, e.g. two opposite hips), the one nearest the identity is returned, so the answer
+ * depends only on the directions, never on rounding noise.
  */
 export function bestFitRotation(from: Vec3[], to: Vec3[], weights?: number[]): Quat {
   if (from.length === 0) return [1, 0, 0, 0];
@@ -62,7 +94,9 @@ export function bestFitRotation(from: Vec3[], to: Vec3[], weights?: number[]): Q
     zx - xz, xy + yx, -xx + yy - zz, yz + zy,
     xy - yx, zx + xz, yz + zy, -xx - yy + zz,
   ];
-  const q = principalEigenvector4(N);
+  const { values, vectors } = eigenSymmetric4(N);
+  const total = from.reduce((acc, _, i) => acc + Math.abs(weights?.[i] ?? 1), 0);
+  const q = topEigenspaceNearestIdentity(values, vectors, total);
   const r = qnormalize([q[0], q[1], q[2], q[3]]);
   return r[0] < 0 ? [-r[0], -r[1], -r[2], -r[3]] : r;
 }

@@ -86,6 +86,45 @@ function maxLocalAngles(motion: Motion): Float32Array {
   return out;
 }
 
+/**
+ * Bones shorter than this fraction of the rest pose's extent (the diagonal of its bounding box, about 240 cm
+ * for a 170 cm figure in T-pose, so about 2.4 cm) give no direction to fit: they are folded. CMU's
+ * LHipJoint, LowerBack and LeftShoulder are exactly 0 long; a rig where they are a few millimetres long (noise
+ * in a capture or an export) must get the same frames, not frames turned by the direction of a 3 mm bone.
+ * The real bones the fit uses are 7 cm or longer on every rig the tests know (LAFAN1's Spine: 7.4 cm).
+ */
+export const SHORT_BONE_FRACTION = 0.01;
+
+/** Diagonal (cm) of the bounding box of the rest pose's joints `[J, 3]`. */
+function restExtent(rest: ArrayLike<number>): number {
+  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < rest.length; i += 3) {
+    for (let k = 0; k < 3; k++) {
+      lo[k] = Math.min(lo[k], rest[i + k]);
+      hi[k] = Math.max(hi[k], rest[i + k]);
+    }
+  }
+  return Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]);
+}
+
+/**
+ * A leaf joint's own segment in the rest pose (cm): down its first file children, through any bones shorter
+ * than `eps` (CMU's LeftFingerBase), to the first point more than `eps` away, or its End Site; null when there
+ * is none.
+ */
+function leafSegment(f: number, skeleton: Skeleton, children: number[][], eps: number): Vec3 | null {
+  const v: Vec3 = [0, 0, 0];
+  for (let j = f; ;) {
+    const kid = children[j][0];
+    const step = kid !== undefined ? skeleton.offsets.subarray(kid * 3, kid * 3 + 3) : skeleton.endSites?.[j];
+    if (!step) return null;
+    v[0] += step[0]; v[1] += step[1]; v[2] += step[2];
+    if (len(v) > eps) return v;
+    if (kid === undefined) return null;
+    j = kid;
+  }
+}
+
 /** Nearest mapped canonical ancestor of c (c itself excluded). */
 function mappedAncestor(fileJoint: Int32Array, c: number): number {
   let p = CANONICAL_PARENTS[c];
@@ -124,6 +163,14 @@ export function buildCanonicalRig(motion: Motion, options: CanonicaliseOptions =
   const fileChildren: number[][] = fileSkeleton.names.map(() => []);
   for (let j = 1; j < fileSkeleton.names.length; j++) fileChildren[fileSkeleton.parents[j]].push(j);
 
+  // Bones shorter than this carry no direction (CMU's LHipJoint, LowerBack, LeftShoulder are exactly 0): a
+  // fraction of the rig's own size, so the same rig at any scale folds the same joints.
+  const eps = SHORT_BONE_FRACTION * restExtent(rest);
+  const endSite = (j: number): Vec3 | null => {
+    const e = fileSkeleton.endSites?.[j];
+    return e && len(Array.from(e) as Vec3) > eps ? (Array.from(e) as Vec3) : null;
+  };
+
   // 1. Rest alignment of every canonical joint (virtual joints take their parent's).
   const A: Quat[] = new Array(J);
   for (let c = 0; c < J; c++) {
@@ -133,29 +180,30 @@ export function buildCanonicalRig(motion: Motion, options: CanonicaliseOptions =
       A[c] = inherit;
       continue;
     }
-    const from: Vec3[] = [], to: Vec3[] = [];
-    for (const ch of CANONICAL_CHILDREN[c]) {
-      const target = fileJoint[ch] >= 0 ? ch : chainTarget(fileJoint, ch);
-      // A virtual leaf child sits at this joint's End Site (step 4), so the End Site gives its direction.
-      const end = fileSkeleton.endSites?.[f];
-      const v: Vec3 | null = target >= 0 ? sub(rest, fileJoint[target], rest, f)
-        : CANONICAL_CHILDREN[ch].length === 0 && end ? (Array.from(end) as Vec3) : null;
-      if (!v) continue;
-      if (len(v) < 1e-6) continue;
-      from.push(BONE_DIRECTIONS[ch]!);
-      to.push(unit(v));
-    }
     if (CANONICAL_CHILDREN[c].length === 0) {
       // A leaf: align its own segment (first file child or End Site) with the canonical leaf direction.
-      const kid = fileChildren[f][0];
-      const seg: Vec3 | null = kid !== undefined
-        ? [fileSkeleton.offsets[kid * 3], fileSkeleton.offsets[kid * 3 + 1], fileSkeleton.offsets[kid * 3 + 2]]
-        : fileSkeleton.endSites?.[f] ? (Array.from(fileSkeleton.endSites[f]!) as Vec3) : null;
-      if (seg && len(seg) > 1e-6) {
+      const seg = leafSegment(f, fileSkeleton, fileChildren, eps);
+      if (seg) {
         A[c] = qfromUnitVectors(LEAF_DIRECTIONS[CANONICAL_JOINTS[c]], unit(seg));
         continue;
       }
     }
+    const from: Vec3[] = [], to: Vec3[] = [];
+    // A child that sits on this joint (a bone shorter than eps) is folded: its own children are fitted
+    // instead, from this joint, with their canonical directions.
+    const fit = (ch: number) => {
+      const target = fileJoint[ch] >= 0 ? ch : chainTarget(fileJoint, ch);
+      if (target < 0) {
+        // A virtual leaf child sits at this joint's End Site (step 4), so the End Site gives its direction.
+        const end = CANONICAL_CHILDREN[ch].length === 0 ? endSite(f) : null;
+        if (end) { from.push(BONE_DIRECTIONS[ch]!); to.push(unit(end)); }
+        return;
+      }
+      const v = sub(rest, fileJoint[target], rest, f);
+      if (len(v) > eps) { from.push(BONE_DIRECTIONS[ch]!); to.push(unit(v)); }
+      else for (const g of CANONICAL_CHILDREN[target]) fit(g);
+    };
+    for (const ch of CANONICAL_CHILDREN[c]) fit(ch);
     A[c] = from.length ? bestFitRotation(from, to) : inherit;
   }
 
@@ -185,9 +233,9 @@ export function buildCanonicalRig(motion: Motion, options: CanonicaliseOptions =
       R[c] = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])];
     } else {
       const fp = fileJoint[p];
-      const end = fp >= 0 ? fileSkeleton.endSites?.[fp] : null;
-      const v: Vec3 = end && len(Array.from(end) as Vec3) > 1e-6
-        ? (Array.from(end) as Vec3)
+      const end = fp >= 0 ? endSite(fp) : null;
+      const v: Vec3 = end
+        ? end
         : qrot(A[p], BONE_DIRECTIONS[c]!.map((d) => d * (VIRTUAL_LEAF_LENGTH[CANONICAL_JOINTS[c]] ?? 0.1) * hipHeight) as Vec3);
       R[c] = [R[p][0] + v[0], R[p][1] + v[1], R[p][2] + v[2]];
     }
