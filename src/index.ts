@@ -14,7 +14,7 @@ export { buildCanonicalRig, canonicalise, motionToCanonical, canonicalToMotion, 
 export { height, hipHeight, HEIGHT_JOINTS } from './skeleton/height.js';
 export { scaleRig, type Proportions } from './skeleton/proportions.js';
 export { TARGET_PRESETS, presetRig, type TargetPreset } from './skeleton/presets.js';
-export { importBvh, importParsedBvh, rigFromBvh, exportBvh, type ImportedClip, type ImportOptions } from './io.js';
+export { importBvh, importParsedBvh, rigFromBvh, exportBvh, NonFiniteError, type ImportedClip, type ImportOptions, type UnitsChoice } from './io.js';
 
 export * from './math/quat.js';
 export { forwardKinematics, motionPositions, restPositions, type FkResult } from './math/fk.js';

@@ -2,10 +2,13 @@
  * High-level BVH in and out: a BVH text -> canonical clip + rig, and a canonical clip -> a rig's BVH text.
  */
 import type { BvhFile } from './bvh/types.js';
-import { bvhToMotion, motionToBvh, parseBvh, writeBvh, type Units } from './bvh/index.js';
+import {
+  BvhError, bvhToMotion, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE, writeBvh, type Units,
+} from './bvh/index.js';
 import type { CanonicalRig, Motion } from './skeleton/types.js';
 import { buildCanonicalRig, canonicalise, canonicalToMotion } from './skeleton/canonicalise.js';
-import type { MappingOverride } from './skeleton/mapping.js';
+import { MappingError, type MappingOverride } from './skeleton/mapping.js';
+import { hipHeight } from './skeleton/height.js';
 
 export interface ImportOptions {
   /** Named in every error message. */
@@ -14,14 +17,32 @@ export interface ImportOptions {
   units?: Units;
   /** Manual joint mapping (canonical name -> file joint name, or null for virtual). */
   mappingOverride?: MappingOverride;
+  /** Largest `Frames:` accepted (see `parseBvh`'s `maxFrames`). */
+  maxFrames?: number;
 }
 
+/** The units a file was read in and how they were chosen (shown to the user, who may override them). */
+export interface UnitsChoice {
+  units: Units;
+  /** File units -> cm. */
+  scale: number;
+  /** True when detected from the rig's size, false when given. */
+  detected: boolean;
+  /** What was measured and why these units (or "given"). */
+  reason: string;
+}
+
+/** A BVH clip read, mapped and canonicalised by {@link importBvh}. */
 export interface ImportedClip {
   fileName: string;
   bvh: BvhFile;
   units: Units;
   /** File units -> cm. */
   scale: number;
+  /** How `units` was chosen (detected or given), with the reason. */
+  unitsChoice: UnitsChoice;
+  /** Problems the reader tolerated (e.g. frame lines beyond `Frames:`), for the user to see; empty when none. */
+  warnings: string[];
   rig: CanonicalRig;
   /** The motion on the canonical skeleton of this rig, at the file's frame rate. */
   clip: Motion;
@@ -29,37 +50,146 @@ export interface ImportedClip {
   fileMotion: Motion;
 }
 
-/** Parse a BVH text, convert units, map and canonicalise it. Throws BvhError or MappingError naming the file. */
+/**
+ * Parse a BVH text, convert units, map and canonicalise it.
+ * @param text the whole file (see `decodeBvhBytes` for bytes)
+ * @param options file name for messages, units (detected when omitted), manual mapping, frame limit
+ * @returns the canonical clip, its rig and mapping report, the units choice and the reader's warnings
+ * @throws {BvhError} for a malformed file or lengths that do not fit float32 (file, line and what to do)
+ * @throws {MappingError} when the rig cannot be mapped onto a humanoid or has no size (names the file)
+ */
 export function importBvh(text: string, options: ImportOptions = {}): ImportedClip {
   const fileName = options.fileName ?? '<input>';
-  const bvh = parseBvh(text, { fileName });
+  const bvh = parseBvh(text, { fileName, maxFrames: options.maxFrames });
   return importParsedBvh(bvh, { ...options, fileName });
 }
 
-/** As importBvh, for an already parsed file. */
+/**
+ * As {@link importBvh}, for an already parsed file.
+ * @throws {BvhError} lengths that do not fit float32 in cm; {@link MappingError} as for importBvh
+ */
 export function importParsedBvh(bvh: BvhFile, options: ImportOptions = {}): ImportedClip {
   const fileName = options.fileName ?? '<input>';
-  const { motion, units, scale } = bvhToMotion(bvh, { units: options.units });
+  const unitsChoice = chooseUnits(bvh, options.units);
+  checkLengths(bvh, unitsChoice, fileName);
+  const { motion, units, scale } = bvhToMotion(bvh, { units: unitsChoice.units });
   const { rig, clip } = canonicalise(motion, { name: fileName, mappingOverride: options.mappingOverride });
-  rig.source = { bvh, units, scale };
-  return { fileName, bvh, units, scale, rig, clip, fileMotion: motion };
+  checkSize(rig, fileName);
+  rig.source = { bvh, units, scale, unitsChoice };
+  return { fileName, bvh, units, scale, unitsChoice, warnings: bvh.warnings ?? [], rig, clip, fileMotion: motion };
 }
 
-/** A target rig from a BVH (its motion is only used to report lossy in-between joints). */
+/**
+ * A target rig from a BVH (its motion is only used to report lossy in-between joints).
+ * @throws {BvhError} lengths that do not fit float32 in cm; {@link MappingError} as for importBvh
+ */
 export function rigFromBvh(bvh: BvhFile, options: ImportOptions = {}): CanonicalRig {
-  const { motion, units, scale } = bvhToMotion(bvh, { units: options.units });
-  const rig = buildCanonicalRig(motion, { name: options.fileName ?? '<input>', mappingOverride: options.mappingOverride });
-  rig.source = { bvh, units, scale };
+  const fileName = options.fileName ?? '<input>';
+  const unitsChoice = chooseUnits(bvh, options.units);
+  checkLengths(bvh, unitsChoice, fileName);
+  const { motion, units, scale } = bvhToMotion(bvh, { units: unitsChoice.units });
+  const rig = buildCanonicalRig(motion, { name: fileName, mappingOverride: options.mappingOverride });
+  checkSize(rig, fileName);
+  rig.source = { bvh, units, scale, unitsChoice };
   return rig;
+}
+
+/** The given units, or the detected ones with the detector's reason. */
+function chooseUnits(bvh: BvhFile, units: Units | undefined): UnitsChoice {
+  if (units !== undefined) {
+    const scale = UNIT_SCALE[units];
+    if (scale === undefined) throw new TypeError(`unknown units '${String(units)}' (use ${Object.keys(UNIT_SCALE).join(', ')})`);
+    return { units, scale, detected: false, reason: 'given' };
+  }
+  const g = detectUnits(bvh);
+  return { units: g.units, scale: g.scale, detected: true, reason: g.reason };
+}
+
+const FLOAT32_MAX = 3.4028234663852886e38;
+const fmtScale = (c: UnitsChoice) => `${c.units}, x${+c.scale.toPrecision(6)} to cm`;
+
+/**
+ * Lengths must fit float32 centimetres (the library stores motion as float32): name the joint (and frame) of the
+ * first that does not, before any conversion, so the user can fix the file or its units.
+ */
+function checkLengths(bvh: BvhFile, c: UnitsChoice, fileName: string): void {
+  const limit = FLOAT32_MAX / c.scale;
+  const tooLarge = (j: number, what: string): never => {
+    const joint = bvh.joints[j];
+    throw new BvhError(fileName, joint.line ?? 1, `${what} of joint ${JSON.stringify(joint.name)} is too large: ` +
+      `in cm (${fmtScale(c)}) it exceeds float32's 3.4e38; the file is damaged or its units are wrong ` +
+      '(check the value, or give the units)');
+  };
+  const { values, channelCount: C, frameCount: F } = bvh;
+  bvh.joints.forEach((joint, j) => {
+    if (joint.offset.some((x) => !(Math.abs(x) <= limit))) tooLarge(j, 'the OFFSET');
+    if (joint.endSites.some((e) => e.some((x) => !(Math.abs(x) <= limit)))) tooLarge(j, 'an End Site OFFSET');
+    const rel = positionChannelsRelative(bvh, j);
+    joint.channels.forEach((ch, k) => {
+      if (!ch.endsWith('position')) return;
+      const base = rel ? Math.abs(joint.offset['XYZ'.indexOf(ch[0])]) : 0;
+      for (let f = 0, i = joint.channelStart + k; f < F; f++, i += C) {
+        if (!(Math.abs(values[i]) + base <= limit)) tooLarge(j, `the ${ch} channel at frame ${f + 1}`);
+      }
+    });
+  });
+}
+
+/** A rig must have a size to retarget to or from: legs of zero length (all OFFSETs zero) have no hip height. */
+function checkSize(rig: CanonicalRig, fileName: string): void {
+  const h = hipHeight(rig.skeleton);
+  if (!(h > 1e-6) || !Number.isFinite(h)) {
+    throw new MappingError(`the rig has no size: its hip height is ${Number.isFinite(h) ? +h.toPrecision(3) : h} cm ` +
+      '(the leg bones have no length; are all OFFSETs zero?), so there is nothing to scale a motion by; ' +
+      'give the joints their OFFSETs (or End Sites)', fileName);
+  }
+}
+
+/** Thrown by {@link exportBvh} when the result holds a number that is not finite; nothing is written. */
+export class NonFiniteError extends Error {
+  /** The joint (as named in the written file) holding the first non-finite value. */
+  readonly joint: string;
+  /** 1-based frame of that value (0 for the hierarchy). */
+  readonly frame: number;
+  constructor(joint: string, frame: number, what: string) {
+    super(`the result is not finite at joint ${JSON.stringify(joint)}${frame > 0 ? `, frame ${frame}` : ''} (${what}): ` +
+      'the motion is too large for the target rig (check the source\'s root positions and units); nothing was written');
+    this.name = 'NonFiniteError';
+    this.joint = joint;
+    this.frame = frame;
+  }
+}
+
+/** The first non-finite number of a BVH file to be written, as a {@link NonFiniteError}; null when all are finite. */
+function firstNonFinite(bvh: BvhFile): NonFiniteError | null {
+  for (const j of bvh.joints) {
+    if (!j.offset.every(Number.isFinite) || !j.endSites.every((e) => e.every(Number.isFinite))) {
+      return new NonFiniteError(j.name, 0, 'OFFSET');
+    }
+  }
+  const { values, channelCount: C } = bvh;
+  for (let i = 0; i < values.length; i++) {
+    if (Number.isFinite(values[i])) continue;
+    const c = i % C;
+    const joint = bvh.joints.find((j) => c >= j.channelStart && c < j.channelStart + j.channels.length)!;
+    return new NonFiniteError(joint.name, Math.floor(i / C) + 1, `${joint.channels[c - joint.channelStart]} = ${values[i]}`);
+  }
+  if (!Number.isFinite(bvh.frameTime) || !(bvh.frameTime > 0)) return new NonFiniteError(bvh.joints[0].name, 0, `Frame Time ${bvh.frameTime}`);
+  return null;
 }
 
 /**
  * Write a canonical clip (on `rig.skeleton`) as BVH in the rig's own joint names, rest pose, channel orders
  * and units. `template`/`scale` default to the BVH the rig came from.
+ * @returns the BVH text; every number in it is finite
+ * @throws {NonFiniteError} naming the joint and frame when a value would not be finite (nothing is returned)
  */
 export function exportBvh(clip: Motion, rig: CanonicalRig, template?: BvhFile, scale?: number): string {
   const bvh = template ?? rig.source?.bvh;
   const s = scale ?? rig.source?.scale;
   if (!bvh || s === undefined) throw new Error(`exportBvh: rig '${rig.name}' has no BVH template; pass one`);
-  return writeBvh(motionToBvh(canonicalToMotion(clip, rig), bvh, s));
+  const out = motionToBvh(canonicalToMotion(clip, rig), bvh, s);
+  const bad = firstNonFinite(out);
+  if (bad) throw bad;
+  return writeBvh(out);
 }

@@ -1,6 +1,6 @@
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
-import { importBvh, MappingError, normaliseJointName, CANONICAL_JOINTS } from '../src/index.js';
+import { importBvh, mapJoints, MappingError, normaliseJointName, CANONICAL_JOINTS } from '../src/index.js';
 import { humanoid, rigBvh, RIG_FAMILIES } from './helpers/rigs.js';
 import { dataFile } from './helpers/data.js';
 
@@ -67,5 +67,36 @@ describe('mapping of the real training rigs', () => {
     expect(r.mapping).toMatchObject({ Hips: 'pelvis', Spine: 'spine', Spine2: 'spine.001', Neck: 'neck', Head: 'face', LeftUpLeg: 'thigh.L', LeftArm: 'upper_arm.L', LeftShoulder: 'shoulder.L' });
     expect(r.ignored).toEqual(['pelvis.L', 'pelvis.R']);
     expect(r.lossy.map((l) => l.joint)).toEqual(['thigh.L', 'thigh.R']);
+  });
+});
+
+describe('mapping is linear in the number of joints', () => {
+  /** A humanoid whose spine is a chain of `depth` joints (the arms and head hang from its top), as a Skeleton. */
+  function deepSpine(depth: number) {
+    const names: string[] = [], parents: number[] = [], offsets: number[] = [];
+    const add = (name: string, parent: number, o: [number, number, number]) => { names.push(name); parents.push(parent); offsets.push(...o); return names.length - 1; };
+    const hips = add('Hips', -1, [0, 0, 0]);
+    for (const [s, x] of [['Left', 10], ['Right', -10]] as const) {
+      add(`${s}Foot`, add(`${s}Leg`, add(`${s}UpLeg`, hips, [x, -5, 0]), [0, -40, 0]), [0, -40, 0]);
+    }
+    let top = hips;
+    for (let i = 0; i < depth; i++) top = add(`Spine${i}`, top, [0, 50 / depth, 0]);
+    for (const [s, x] of [['Left', 12], ['Right', -12]] as const) {
+      add(`${s}Hand`, add(`${s}ForeArm`, add(`${s}Arm`, top, [x, 0, 0]), [2 * x, 0, 0]), [2 * x, 0, 0]);
+    }
+    add('Head', top, [0, 20, 0]);
+    return { names, parents: Int32Array.from(parents), offsets: Float32Array.from(offsets), endSites: names.map(() => null) };
+  }
+
+  it('a 200,000-joint spine maps (the parser refuses such files; mapJoints itself must not be quadratic)', () => {
+    // A hang bound, not a benchmark: the linear walk takes about 0.6 s on this shared 2-core machine, the old
+    // quadratic one 11 s.
+    const t0 = performance.now();
+    const m = mapJoints(deepSpine(200_000), { fileName: 'deep.bvh' });
+    expect(performance.now() - t0).toBeLessThan(4_000);
+    expect(m.report.mapping.Spine).toBe('Spine0');
+    expect(m.report.mapping.Spine2).toBe('Spine199999');
+    expect(m.report.mapping.Head).toBe('Head');
+    expect(m.report.collapsed.length).toBe(200_000 - 3);
   });
 });

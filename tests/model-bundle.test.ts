@@ -88,7 +88,7 @@ describe('loadBundle', () => {
 
   it('checks the onnx sha256 when given', async () => {
     const bad = meta((m) => { m.onnx.sha256 = '0'.repeat(64); });
-    await expect(loadBundle({ json: bad, onnx: ONNX })).rejects.toThrow(/field "onnx.sha256" does not match/);
+    await expect(loadBundle({ json: bad, onnx: ONNX })).rejects.toThrow(/model.onnx: the file does not match model.json.s "onnx.sha256".*damaged or from another model/);
   });
 });
 

@@ -547,6 +547,8 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
             print(f"export: onnxruntime vs torch max abs diff {check['maxAbsDiff']:.2e} on lengths {check['lengths']} "
                   f"(ops: {', '.join(check['ops'])})", flush=True)
         meta = build_model_json(name, gen, config, norm, check, data, steps, metrics, log)
+        # loadBundle checks the ONNX file against this: a damaged or swapped model.onnx fails naming the file.
+        meta["onnx"]["sha256"] = _sha256(onnx_tmp)
         dest = Path(out) / name
         dest.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(onnx_tmp, dest / "model.onnx")

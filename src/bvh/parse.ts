@@ -13,7 +13,28 @@ import type { BvhFile, BvhJoint, ChannelName } from './types.js';
 export interface ParseBvhOptions {
   /** Shown in error messages (`<fileName>:<line>: ...`); defaults to `'<input>'`. */
   fileName?: string;
+  /**
+   * Largest `Frames:` accepted (default {@link MAX_BVH_FRAMES}); a larger header fails at once, before any
+   * frame is read, naming the limit. Pass `Infinity` to lift it.
+   */
+  maxFrames?: number;
+  /** Largest number of joints accepted (default {@link MAX_BVH_JOINTS}); pass `Infinity` to lift it. */
+  maxJoints?: number;
 }
+
+/**
+ * The default joint limit of {@link parseBvh}: 20,000 joints. Real rigs have tens to a few hundred (with
+ * fingers and face); a file past the limit (a runaway generator, a damaged file) fails at its line at once,
+ * instead of taking seconds per stage to map.
+ */
+export const MAX_BVH_JOINTS = 20_000;
+
+/**
+ * The default frame limit of {@link parseBvh}: 300,000 frames (about 42 minutes at 120 fps). It keeps one clip's
+ * whole pipeline (values, rotations, the canonical clip, the written file) within about 3 GB; see the README
+ * ("Limits").
+ */
+export const MAX_BVH_FRAMES = 300_000;
 
 const CHANNEL_NAMES: Record<string, ChannelName> = {
   xposition: 'Xposition', yposition: 'Yposition', zposition: 'Zposition',
@@ -223,9 +244,13 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   const fileName = options.fileName ?? '<input>';
   const sc: Scanner = new Scanner(text, fileName);
   const num = new Float64Array(1);
+  const maxJoints = options.maxJoints ?? MAX_BVH_JOINTS;
 
   const first = sc.token();
   if (first === null) sc.fail(1, 'empty file: expected "HIERARCHY"');
+  if (looksUtf16(text)) {
+    sc.fail(1, 'the file is UTF-16 text (a NUL byte between letters): decode it first (decodeBvhBytes) or save it as UTF-8');
+  }
   if (first.text.toUpperCase() !== 'HIERARCHY') {
     sc.fail(first.line, `not a BVH file: expected "HIERARCHY", found ${show(first.text)}`);
   }
@@ -258,6 +283,10 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
     let braceOnLine = false;
     if (name.endsWith('{')) { name = name.slice(0, -1).trimEnd(); braceOnLine = true; }
     if (name.length === 0) sc.fail(kwLine, `${keyword} without a name`);
+    if (joints.length >= maxJoints) {
+      sc.fail(kwLine, `more than ${maxJoints} joints, the limit per file (real rigs have a few hundred at most); ` +
+        'the file is damaged, or pass a larger maxJoints to parseBvh');
+    }
     const prev = nameLine.get(name);
     if (prev !== undefined) sc.fail(kwLine, `duplicate joint name ${show(name)} (first defined at line ${prev})`);
     nameLine.set(name, kwLine);
@@ -266,7 +295,7 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
       if (b === null) sc.fail(sc.line, `unexpected end of file: expected "{" after ${keyword} ${show(name)}`);
       if (b.text !== '{') sc.fail(b.line, `expected "{" after ${keyword} ${show(name)}, found ${show(b.text)}`);
     }
-    joints.push({ name, parent, offset: [0, 0, 0], channels: [], channelStart, endSites: [] });
+    joints.push({ name, parent, offset: [0, 0, 0], channels: [], channelStart, endSites: [], line: kwLine });
     stack.push({ index: joints.length - 1, line: kwLine, hasOffset: false, hasChannels: false });
   };
 
@@ -380,6 +409,11 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   const frameCount = Number(fm[1].replace('+', ''));
   if (frameCount === 0) sc.fail(framesLine, 'no motion: "Frames: 0"');
   if (!Number.isSafeInteger(frameCount)) sc.fail(framesLine, `frame count ${show(fm[1])} is too large`);
+  const maxFrames = options.maxFrames ?? MAX_BVH_FRAMES;
+  if (frameCount > maxFrames) {
+    sc.fail(framesLine, `"Frames: ${frameCount}" is above the limit of ${maxFrames} frames per clip; split the clip ` +
+      '(or, in the library, pass a larger maxFrames to parseBvh)');
+  }
 
   // "Frame Time: t"
   sc.skipSpace();
@@ -401,6 +435,18 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   const file: BvhFile = { joints, frameCount, frameTime, channelCount, values };
   if (warnings.length > 0) file.warnings = warnings;
   return file;
+}
+
+/**
+ * Whether a text is UTF-16 read as if it were 8-bit: a byte order mark read as Latin-1 (U+FFFD pairs or
+ * `\u00ff\u00fe`), or NUL characters among the first letters (ASCII in UTF-16 has a zero byte per letter).
+ */
+function looksUtf16(text: string): boolean {
+  const head = text.slice(0, 64);
+  if (/^(\ufffd\ufffd|\u00ff\u00fe|\u00fe\u00ff)/.test(head)) return true;
+  let nul = 0;
+  for (let i = 0; i < head.length; i++) if (head.charCodeAt(i) === 0) nul++;
+  return nul >= 4 && nul >= head.length / 4;
 }
 
 /** Name the joint and channel of value `i` of a frame, for messages. */

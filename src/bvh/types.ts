@@ -17,6 +17,8 @@ export interface BvhJoint {
   channelStart: number;
   /** OFFSETs of this joint's End Site blocks (usually zero or one), in file units. */
   endSites: [number, number, number][];
+  /** 1-based line of the joint's `ROOT`/`JOINT` keyword in the file it was read from (absent for built files). */
+  line?: number;
 }
 
 /** A parsed BVH file, values exactly as written (file units, degrees). */

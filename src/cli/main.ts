@@ -4,19 +4,26 @@
  *
  *   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
  *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model DIR] [--lock-feet]
+ *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
  *
  * Errors go to stderr as one line naming the file and the problem; the exit code is 1 (2 for usage errors).
+ * Nothing the user has is lost: an output is written to a temporary file next to it and renamed over it only
+ * when complete, never over the source or target file (unless --force), and its folder is checked first.
  */
-import { readFileSync, realpathSync, writeFileSync } from 'node:fs';
-import { dirname, join, resolve } from 'node:path';
+import {
+  accessSync, closeSync, constants, fstatSync, openSync, readFileSync, readSync, realpathSync, renameSync, statSync,
+  unlinkSync, writeFileSync,
+} from 'node:fs';
+import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
-  BvhError, GltfError, MappingError, TARGET_PRESETS, addAnimationToGltf, copyRetarget, createRetargeter, exportBvh, forwardKinematics, height,
-  hipHeight, importBvh, loadBundle, lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig,
-  type ImportedClip, type Units,
+  BundleError, BvhError, GltfError, MAX_BVH_BYTES, MappingError, NonFiniteError, TARGET_PRESETS, addAnimationToGltf,
+  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, forwardKinematics, height, hipHeight, importBvh, loadBundle,
+  lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
+  type Units, type UnitsChoice,
 } from '../index.js';
 
 class UsageError extends Error {}
@@ -27,6 +34,10 @@ const USAGE = `usage:
                          [--method tdcn|copy] [--model DIR] [--window N]
                          [--lock-feet]   (move the root so planted feet do not slide)
                          (-o OUT.glb: the character with the animation; needs a character target)
+                         [--units U] [--map Canonical=FileJoint ...]                (the source)
+                         [--target-units U] [--target-map Canonical=FileJoint ...]  (a .bvh target; --target-map
+                                                                                    also for a character)
+                         [--force]       (allow OUT to be the source or target file)
   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]
   tdcn-retarget presets`;
 
@@ -46,14 +57,112 @@ function parse(argv: string[], options: NonNullable<ParseArgsConfig['options']>)
   }
 }
 
+/** An error that already names the file (printed as is). */
+class FileError extends Error {}
+
+/** The text of a BVH file (UTF-8 or UTF-16), refusing at once a file above {@link MAX_BVH_BYTES}. */
 function readText(path: string): string {
+  let fd: number | undefined;
   try {
-    return readFileSync(path, 'utf8');
+    fd = openSync(path, 'r');
+    const size = fstatSync(fd).size;
+    if (size > MAX_BVH_BYTES) {
+      throw new FileError(`${path}: the file is ${(size / 2 ** 20).toFixed(0)} MiB, above the limit of ` +
+        `${MAX_BVH_BYTES / 2 ** 20} MiB for one BVH file; split the clip into shorter files`);
+    }
+    const bytes = new Uint8Array(size);
+    for (let done = 0; done < size;) {
+      const n = readSync(fd, bytes, done, size - done, done);
+      if (n === 0) break;
+      done += n;
+    }
+    return decodeBvhBytes(bytes);
   } catch (e) {
+    if (e instanceof FileError) throw e;
     const err = e as NodeJS.ErrnoException;
-    throw new Error(`${path}: cannot read file (${err.code ?? err.message})`);
+    throw new FileError(`${path}: cannot read file (${err.code ?? err.message})`);
+  } finally {
+    if (fd !== undefined) closeSync(fd);
   }
 }
+
+/** Whether two paths name the same file (the same inode once both exist; else the same absolute path). */
+function sameFile(a: string, b: string): boolean {
+  try {
+    const sa = statSync(a), sb = statSync(b);
+    return sa.ino === sb.ino && sa.dev === sb.dev;
+  } catch {
+    return resolve(a) === resolve(b);
+  }
+}
+
+/**
+ * Check, before any work, that `out` can be written: its folder exists and is writable, it is not a folder,
+ * and it is none of `inputs` (the files the user loaded) unless `force`.
+ */
+function checkOutput(out: string, inputs: { path: string; what: string }[], force: boolean): void {
+  for (const { path, what } of inputs) {
+    if (!force && sameFile(out, path)) {
+      throw new FileError(`${out}: is the ${what} file; writing would replace it. Choose another -o, or pass --force to overwrite it`);
+    }
+  }
+  const dir = dirname(resolve(out));
+  let st;
+  try {
+    st = statSync(dir);
+  } catch {
+    throw new FileError(`${out}: the folder ${dir} does not exist; create it first or choose another -o`);
+  }
+  if (!st.isDirectory()) throw new FileError(`${out}: ${dir} is not a folder; choose another -o`);
+  try {
+    accessSync(dir, constants.W_OK);
+  } catch {
+    throw new FileError(`${out}: the folder ${dir} is not writable; choose another -o`);
+  }
+  try {
+    if (statSync(out).isDirectory()) throw new FileError(`${out}: is a folder; give a file name with -o`);
+  } catch (e) {
+    if (e instanceof FileError) throw e; // else: it does not exist yet, fine
+  }
+}
+
+/**
+ * Write `text` to `path` atomically: into a temporary file in the same folder, then renamed over `path`, so an
+ * interrupted or failed write (disk full, a file-size limit) leaves an existing `path` as it was.
+ */
+function writeAtomic(path: string, text: string | Uint8Array): void {
+  const tmp = join(dirname(resolve(path)), `.${basename(path)}.${process.pid}.${Date.now().toString(36)}.tmp`);
+  try {
+    writeFileSync(tmp, text, { flag: 'wx' });
+    renameSync(tmp, path);
+  } catch (e) {
+    try { unlinkSync(tmp); } catch { /* never created */ }
+    const err = e as NodeJS.ErrnoException;
+    throw new FileError(`${path}: could not write (${err.code ?? err.message}); the file was left as it was`);
+  }
+}
+
+/** Run `fn`; an error from it that does not name `file` gets it in front (so every line names its file). */
+function about<T>(file: string, fn: () => T): T {
+  try {
+    return fn();
+  } catch (e) {
+    throw named(file, e);
+  }
+}
+
+function named(file: string, e: unknown): unknown {
+  if (e instanceof FileError || !(e instanceof Error) || e.message.includes(file)) return e;
+  const err = new FileError(`${file}: ${e.message}`);
+  return err;
+}
+
+/** The units line printed for a file: what was used, whether it was detected (and how to change it), the height. */
+function unitsLine(file: string, c: UnitsChoice | undefined, heightCm: number, option: string): string {
+  const how = !c ? 'given' : c.detected ? `detected from the rig's size, ${option} to change` : 'given';
+  return `${file}: units ${c?.units ?? 'cm'} (${how}), height ${round(heightCm, 1)} cm`;
+}
+
 
 /** A skinned glTF character file (.glb, .gltf, .vrm). */
 const CHARACTER_FILE = /\.(glb|gltf|vrm)$/i;
@@ -63,7 +172,7 @@ function readBytes(path: string): Uint8Array {
     return new Uint8Array(readFileSync(path));
   } catch (e) {
     const err = e as NodeJS.ErrnoException;
-    throw new Error(`${path}: cannot read file (${err.code ?? err.message})`);
+    throw new FileError(`${path}: cannot read file (${err.code ?? err.message})`);
   }
 }
 
@@ -89,25 +198,31 @@ async function loadCharacter(path: string, mappingOverride?: Record<string, stri
   return { bytes, resources, rig };
 }
 
-function unitsOption(v: unknown): Units | undefined {
+function unitsOption(v: unknown, flag = '--units'): Units | undefined {
   if (v === undefined) return undefined;
-  if (typeof v !== 'string' || !UNITS.includes(v)) throw new UsageError(`--units must be one of ${UNITS.join(', ')}`);
+  if (typeof v !== 'string' || !UNITS.includes(v)) throw new UsageError(`${flag} must be one of ${UNITS.join(', ')}`);
   return v as Units;
 }
 
-function mapOption(v: unknown): Record<string, string | null> | undefined {
+function mapOption(v: unknown, flag = '--map'): Record<string, string | null> | undefined {
   if (!Array.isArray(v) || v.length === 0) return undefined;
   const out: Record<string, string | null> = {};
   for (const item of v as string[]) {
     const i = item.indexOf('=');
-    if (i <= 0) throw new UsageError(`--map expects Canonical=FileJoint (or Canonical= for virtual), got '${item}'`);
+    if (i <= 0) throw new UsageError(`${flag} expects Canonical=FileJoint (or Canonical= for virtual), got '${item}'`);
     out[item.slice(0, i)] = item.slice(i + 1) || null;
   }
   return out;
 }
 
 function load(path: string, units?: Units, mappingOverride?: Record<string, string | null>): ImportedClip {
-  return importBvh(readText(path), { fileName: path, units, mappingOverride });
+  const text = readText(path);
+  return about(path, () => importBvh(text, { fileName: path, units, mappingOverride }));
+}
+
+/** Print the reader's warnings (e.g. frame lines beyond `Frames:` that were not read). */
+function printWarnings(warnings: readonly string[]): void {
+  for (const w of warnings) process.stderr.write(`tdcn-retarget: warning: ${w}\n`);
 }
 
 /** World positions `[F, 22, 3]` of the canonical joints: the file's own joints where mapped, canonical FK for virtual ones. */
@@ -203,10 +318,13 @@ async function cmdInspect(argv: string[]): Promise<void> {
     frames: clip.frameCount,
     fps: round(clip.fps, 6),
     units: imp.units,
+    unitsDetected: imp.unitsChoice.detected,
+    unitsReason: imp.unitsChoice.reason,
     scale: round(imp.scale, 6),
     heightCm: round(height(clip.skeleton), 3),
     hipHeightCm: round(hipHeight(clip.skeleton), 3),
     fileJoints: imp.bvh.joints.length,
+    warnings: imp.warnings,
   };
   if (values.json || values.positions) {
     const out: Record<string, unknown> = { ...info };
@@ -215,13 +333,14 @@ async function cmdInspect(argv: string[]): Promise<void> {
     return;
   }
   const lines = [
-    `${info.file}: ${info.frames} frames at ${info.fps} fps (${round(info.frames / info.fps, 2)} s), ${info.fileJoints} joints, units ${info.units} (x${info.scale} to cm)`,
+    `${info.file}: ${info.frames} frames at ${info.fps} fps (${round(info.frames / info.fps, 2)} s), ${info.fileJoints} joints, units ${info.units} (x${info.scale} to cm, ${info.unitsDetected ? `detected: ${info.unitsReason}; --units to change` : 'given'})`,
     `height H = ${info.heightCm} cm, hip height = ${info.hipHeightCm} cm`,
     'mapping (canonical <- file joint):',
     ...clip.skeleton.names.map((n) => `  ${n.padEnd(14)} <- ${rig.report.mapping[n] ?? '(virtual)'}`),
   ];
   if (info.collapsed.length) lines.push(`collapsed (folded into the joint below): ${info.collapsed.join(', ')}`);
   if (info.ignored.length) lines.push(`ignored: ${info.ignored.join(', ')}`);
+  for (const w of info.warnings) lines.push(`warning: ${w}`);
   if (info.lossy.length) lines.push(`lossy (the joints below move a little): ${info.lossy.map((l) => (l.maxAngleDeg !== undefined ? `${l.joint} rotates up to ${l.maxAngleDeg} deg` : `${l.joint} position channels move up to ${l.maxShiftCm} cm`)).join(', ')}`);
   process.stdout.write(lines.join('\n') + '\n');
 }
@@ -230,25 +349,34 @@ interface Target {
   rig: CanonicalRig;
   /** The character file (and a .gltf's separate files) when the target is a character. */
   character?: { bytes: Uint8Array; resources: Record<string, Uint8Array> };
+  /** The reader's warnings for a BVH target. */
+  warnings: string[];
 }
 
-async function targetRig(spec: string, units?: Units): Promise<Target> {
-  if (TARGET_PRESETS.some((p) => p.name === spec)) return { rig: presetRig(spec) };
+/** Whether `--target` names a preset (else a .bvh or character file). */
+function isPreset(spec: string): boolean {
+  return TARGET_PRESETS.some((p) => p.name === spec);
+}
+
+async function targetRig(spec: string, units?: Units, mappingOverride?: Record<string, string | null>): Promise<Target> {
+  if (isPreset(spec)) return { rig: presetRig(spec), warnings: [] };
   if (CHARACTER_FILE.test(spec)) {
-    const { bytes, resources, rig } = await loadCharacter(spec);
-    return { rig, character: { bytes, resources } };
+    const { bytes, resources, rig } = await loadCharacter(spec, mappingOverride);
+    return { rig, character: { bytes, resources }, warnings: rig.character?.warnings ?? [] };
   }
-  if (!/\.bvh$/i.test(spec)) {
-    throw new UsageError(`--target '${spec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character`);
-  }
-  return { rig: rigFromBvh(parseBvh(readText(spec), { fileName: spec }), { fileName: spec, units }) };
+  const text = readText(spec);
+  return about(spec, () => {
+    const bvh = parseBvh(text, { fileName: spec });
+    return { rig: rigFromBvh(bvh, { fileName: spec, units, mappingOverride }), warnings: bvh.warnings ?? [] };
+  });
 }
 
 async function cmdRetarget(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     target: { type: 'string', short: 't' }, out: { type: 'string', short: 'o' }, method: { type: 'string' },
     model: { type: 'string' }, units: { type: 'string' }, window: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
-    'lock-feet': { type: 'boolean' },
+    'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
+    'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' },
   });
   if (positionals.length !== 1) throw new UsageError('retarget takes one source BVH file');
   if (!values.target) throw new UsageError('retarget needs --target TGT.bvh or a preset name');
@@ -258,30 +386,56 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   if (method !== 'tdcn' && method !== 'copy') throw new UsageError(`--method must be tdcn or copy, got '${method}'`);
   const windowSize = values.window === undefined ? undefined : Number(values.window);
   if (windowSize !== undefined && !(Number.isInteger(windowSize) && windowSize > 0)) throw new UsageError('--window must be a positive integer');
-  const src = load(positionals[0], unitsOption(values.units));
-  const target = await targetRig(values.target as string);
+  const targetSpec = values.target as string;
+  const preset = isPreset(targetSpec);
+  const character = CHARACTER_FILE.test(targetSpec);
+  if (!preset && !character && !/\.bvh$/i.test(targetSpec)) {
+    throw new UsageError(`--target '${targetSpec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character`);
+  }
+  if (outGlb && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh for BVH and preset targets');
+  if (preset && (values['target-units'] !== undefined || values['target-map'] !== undefined)) {
+    throw new UsageError(`--target-units and --target-map apply to a .bvh target, not to the preset '${targetSpec}'`);
+  }
+  if (character && values['target-units'] !== undefined) {
+    throw new UsageError(`--target-units applies to a .bvh target; a character file is in metres (glTF)`);
+  }
+  const out = values.out as string;
+  const sourcePath = positionals[0];
+  const targetUnits = unitsOption(values['target-units'], '--target-units');
+  const targetMap = mapOption(values['target-map'], '--target-map');
+  checkOutput(out, [{ path: sourcePath, what: 'source' }, ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
+  const src = load(sourcePath, unitsOption(values.units), mapOption(values.map));
+  const target = await targetRig(targetSpec, targetUnits, targetMap);
   const rig = target.rig;
-  if (outGlb && !target.character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh for BVH and preset targets');
+  printWarnings([...src.warnings, ...target.warnings]);
+  if (!values.quiet) {
+    process.stderr.write(unitsLine(sourcePath, src.unitsChoice, height(src.clip.skeleton), '--units') + '\n');
+    if (!preset && !character) {
+      process.stderr.write(unitsLine(targetSpec, rig.source?.unitsChoice, height(rig.skeleton), '--target-units') + '\n');
+    }
+  }
   let motion;
   if (method === 'copy') {
     motion = copyRetarget(src.clip, rig.skeleton);
   } else {
     const modelDir = (values.model as string | undefined) ?? DEFAULT_MODEL_DIR;
-    const bundle = await loadBundle(modelDir);
-    const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'] });
+    const bundle = await loadBundle(modelDir).catch((e) => { throw named(modelDir, e); });
+    const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'] }).catch((e) => { throw named(modelDir, e); });
     const result = await retargeter.retarget(src.clip, rig.skeleton, {
       windowSize,
       onProgress: values.quiet ? undefined : (done, total) => process.stderr.write(`\rinference ${done}/${total} frames`),
-    });
+    }).catch((e) => { throw named(sourcePath, e); });
     if (!values.quiet) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
     motion = result.motion;
   }
   if (values['lock-feet']) motion = lockFeet(motion, sourceFootContacts(src.clip));
-  writeFileSync(values.out as string, outGlb
-    ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name: positionals[0].split(/[\\/]/).pop()!.replace(/\.bvh$/i, '') })
-    : exportBvh(motion, rig));
+  const result = motion;
+  const data = about(out, () => (outGlb
+    ? addAnimationToGltf(target.character!.bytes, result, rig, { resources: target.character!.resources, name: sourcePath.split(/[\\/]/).pop()!.replace(/\.bvh$/i, '') })
+    : exportBvh(result, rig)));
+  writeAtomic(out, data);
   if (!values.quiet) {
-    process.stderr.write(`wrote ${values.out} (${motion.frameCount} frames, ${method}${values['lock-feet'] ? ', feet locked' : ''}, target ${rig.name})\n`);
+    process.stderr.write(`wrote ${out} (${motion.frameCount} frames, ${method}${values['lock-feet'] ? ', feet locked' : ''}, target ${rig.name})\n`);
   }
 }
 
@@ -289,7 +443,9 @@ function cmdCanonical(argv: string[]): void {
   const { values, positionals } = parse(argv, { out: { type: 'string', short: 'o' }, units: { type: 'string' } });
   if (positionals.length !== 1) throw new UsageError('canonical takes one BVH file');
   if (!values.out) throw new UsageError('canonical needs --out OUT.json');
+  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
   const imp = load(positionals[0], unitsOption(values.units));
+  printWarnings(imp.warnings);
   const { clip, rig } = imp;
   const offsets = Array.from(clip.skeleton.offsets);
   offsets[0] = offsets[1] = offsets[2] = 0;
@@ -299,7 +455,7 @@ function cmdCanonical(argv: string[]): void {
     rotations: Array.from(clip.rotations), root: Array.from(clip.rootPositions),
     filePositions: Array.from(canonicalJointPositions(imp)),
   };
-  writeFileSync(values.out as string, JSON.stringify(json));
+  writeAtomic(values.out as string, JSON.stringify(json));
 }
 
 function cmdPresets(): void {
@@ -328,7 +484,8 @@ export async function main(argv: string[]): Promise<number> {
       process.stderr.write(`tdcn-retarget: ${e.message}\n${USAGE}\n`);
       return 2;
     }
-    const known = e instanceof BvhError || e instanceof MappingError || e instanceof GltfError;
+    const known = e instanceof BvhError || e instanceof MappingError || e instanceof GltfError || e instanceof FileError ||
+      e instanceof BundleError || e instanceof NonFiniteError;
     const msg = e instanceof Error ? e.message : String(e);
     process.stderr.write(`tdcn-retarget: ${known ? '' : 'error: '}${msg}\n`);
     return 1;

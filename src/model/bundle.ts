@@ -77,6 +77,8 @@ export interface ModelBundle {
   inputChannels: number;
   /** Number of output channels per frame (91 for 22 joints). */
   outputChannels: number;
+  /** Where the ONNX file was read from (`<dir>/model.onnx`, or its name for a bundle given as bytes), for messages. */
+  onnxLocation: string;
 }
 
 /** Thrown when model.json does not follow the schema; the message names the field. */
@@ -281,7 +283,7 @@ async function fetchOk(url: string): Promise<Response> {
   return res;
 }
 
-async function readFromUrl(dir: string): Promise<{ json: unknown; onnx: Uint8Array }> {
+async function readFromUrl(dir: string): Promise<{ json: unknown; onnx: Uint8Array; onnxLocation: string }> {
   const jsonUrl = joinUrl(dir, 'model.json');
   const text = await (await fetchOk(jsonUrl)).text();
   let json: unknown;
@@ -291,11 +293,12 @@ async function readFromUrl(dir: string): Promise<{ json: unknown; onnx: Uint8Arr
     throw new BundleError(`model.json (${jsonUrl}): not valid JSON (${(e as Error).message})`);
   }
   const meta = validateMeta(json);
-  const onnx = new Uint8Array(await (await fetchOk(joinUrl(dir, meta.onnx.file))).arrayBuffer());
-  return { json, onnx };
+  const onnxLocation = joinUrl(dir, meta.onnx.file);
+  const onnx = new Uint8Array(await (await fetchOk(onnxLocation)).arrayBuffer());
+  return { json, onnx, onnxLocation };
 }
 
-async function readFromFs(dir: string): Promise<{ json: unknown; onnx: Uint8Array }> {
+async function readFromFs(dir: string): Promise<{ json: unknown; onnx: Uint8Array; onnxLocation: string }> {
   const fs = await nodeImport<typeof import('node:fs/promises')>('node:fs/promises');
   const path = await nodeImport<typeof import('node:path')>('node:path');
   if (dir.startsWith('file:')) {
@@ -324,7 +327,7 @@ async function readFromFs(dir: string): Promise<{ json: unknown; onnx: Uint8Arra
     throw new Error(`loadBundle: cannot read ${onnxPath}: ${(e as Error).message}`);
   }
   // A plain Uint8Array view (not a Node Buffer) over exactly the file's bytes.
-  return { json, onnx: new Uint8Array(buf.buffer, buf.byteOffset, buf.byteLength) };
+  return { json, onnx: new Uint8Array(buf.buffer, buf.byteOffset, buf.byteLength), onnxLocation: onnxPath };
 }
 
 async function sha256Hex(bytes: Uint8Array): Promise<string | null> {
@@ -347,7 +350,7 @@ async function sha256Hex(bytes: Uint8Array): Promise<string | null> {
  * @throws BundleError for schema problems (naming the field), Error for I/O problems.
  */
 export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
-  let raw: { json: unknown; onnx: Uint8Array };
+  let raw: { json: unknown; onnx: Uint8Array; onnxLocation?: string };
   if (typeof source === 'string') {
     const isHttp = /^https?:\/\//i.test(source);
     raw = isNode() && !isHttp ? await readFromFs(source) : await readFromUrl(source);
@@ -360,12 +363,16 @@ export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
     throw new TypeError('loadBundle: source must be a directory URL/path or { json, onnx }');
   }
   const meta = validateMeta(raw.json);
-  if (raw.onnx.byteLength === 0) throw new BundleError(`model.json: the ONNX file "${meta.onnx.file}" is empty`, 'onnx.file');
+  const onnxLocation = raw.onnxLocation ?? meta.onnx.file;
+  if (raw.onnx.byteLength === 0) {
+    throw new BundleError(`${onnxLocation}: the ONNX file is empty; copy the model bundle again`, 'onnx.file');
+  }
   if (meta.onnx.sha256) {
     const got = await sha256Hex(raw.onnx);
     if (got !== null && got !== meta.onnx.sha256.toLowerCase()) {
       throw new BundleError(
-        `model.json: field "onnx.sha256" does not match the ONNX file (expected ${meta.onnx.sha256}, got ${got})`,
+        `${onnxLocation}: the file does not match model.json's "onnx.sha256" (expected ${meta.onnx.sha256}, ` +
+        `got ${got}): it is damaged or from another model; copy the bundle's model.onnx and model.json together`,
         'onnx.sha256',
       );
     }
@@ -379,5 +386,6 @@ export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
     std: Float32Array.from(meta.normalisation.std),
     inputChannels,
     outputChannels,
+    onnxLocation,
   };
 }

@@ -16,6 +16,6 @@ export {
 } from './session.js';
 export { DEFAULT_WINDOW_SIZE, abortError, runWindowed, type WindowedOptions } from './infer.js';
 export {
-  createRetargeter,
+  createRetargeter, MAX_MODEL_FRAMES,
   type RetargetOptions, type RetargetResult, type Retargeter, type RetargeterOptions,
 } from './retargeter.js';

@@ -7,10 +7,13 @@
  */
 import { resampleMotion } from '../retarget/resample.js';
 import type { Motion, Skeleton } from '../skeleton/types.js';
-import type { ModelBundle, ModelMeta } from './bundle.js';
+import { BundleError, type ModelBundle, type ModelMeta } from './bundle.js';
+import { MAX_BVH_FRAMES } from '../bvh/parse.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures } from './features.js';
 import { abortError, runWindowed } from './infer.js';
-import { createSession, type Backend, type BackendAttempt, type ModelSession, type SessionOptions } from './session.js';
+import {
+  BackendError, createSession, type Backend, type BackendAttempt, type ModelSession, type SessionOptions,
+} from './session.js';
 
 /** Options for {@link createRetargeter}. */
 export interface RetargeterOptions {
@@ -71,10 +74,57 @@ function checkCanonical(names: readonly string[], joints: readonly string[], wha
 }
 
 /**
+ * The most frames one call runs through the network, at the model fps (the same limit as one BVH clip,
+ * `MAX_BVH_FRAMES`): its features take about 0.9 kB per frame, and a clip whose Frame Time is wrong (seconds
+ * per frame in the millions) must fail at once rather than allocate terabytes.
+ */
+export const MAX_MODEL_FRAMES = MAX_BVH_FRAMES;
+
+/** onnxruntime's words for bytes that are not an ONNX model (truncated, random, another format). */
+const NOT_ONNX = /protobuf parsing failed|failed to load model|invalid model|ModelProto/i;
+
+/** Create the session; an ONNX file that onnxruntime cannot read becomes a BundleError naming the file. */
+async function openSession(bundle: ModelBundle, options: SessionOptions): Promise<ModelSession> {
+  try {
+    return await createSession(bundle.onnx, options);
+  } catch (e) {
+    const reason = e instanceof BackendError ? e.attempts.map((a) => a.reason).find((r) => NOT_ONNX.test(r)) : undefined;
+    if (reason === undefined) throw e;
+    throw new BundleError(`${bundle.onnxLocation}: not a readable ONNX model (onnxruntime: ${reason.replace(/^.*ERROR_MESSAGE: /, '')}); ` +
+      'the file is truncated or not an ONNX file: copy the model bundle again or re-export it', 'onnx.file');
+  }
+}
+
+/**
+ * The graph must take exactly `pad` frames of context on each side: `2 * pad + 1` input frames give one output
+ * frame of `outputChannels`. Anything else (an error, another length) means model.json's `pad` does not fit.
+ */
+async function checkPad(session: ModelSession, bundle: ModelBundle): Promise<void> {
+  const { pad } = bundle.meta;
+  const L = 2 * pad + 1;
+  const fail = (what: string): never => {
+    throw new BundleError(`model.json: field "pad" (${pad}) does not fit the graph ${bundle.onnxLocation}: an input of ` +
+      `${L} frames ${what}, expected 1 output frame of ${bundle.outputChannels} channels; export the bundle again ` +
+      '(model.json and model.onnx must come from the same export)', 'pad');
+  };
+  let dims: readonly number[];
+  try {
+    dims = (await session.run(new Float32Array(L * bundle.inputChannels), [1, L, bundle.inputChannels])).dims;
+  } catch (e) {
+    return fail(`failed to run (${String((e as Error).message ?? e).replace(/^.*ERROR_MESSAGE: /, '')})`);
+  }
+  if (dims.length !== 3 || dims[0] !== 1 || dims[1] !== 1 || dims[2] !== bundle.outputChannels) {
+    fail(`gave dims [${dims.join(', ')}]`);
+  }
+}
+
+/**
  * Create a retargeter from a loaded bundle.
  * @param bundle from {@link loadBundle}.
  * @param options execution providers, WASM threads and paths.
  * @throws BackendError when no requested provider works.
+ * @throws BundleError when the ONNX file cannot be read as a model, or model.json's `pad` does not fit its graph
+ *   (both name the file and say what to do).
  */
 export async function createRetargeter(bundle: ModelBundle, options: RetargeterOptions = {}): Promise<Retargeter> {
   const { meta } = bundle;
@@ -87,8 +137,14 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
     verifyWebGpu: options.verifyWebGpu,
     probeDims: [1, 2 * meta.pad + 8, bundle.inputChannels],
   };
-  let session: ModelSession | null = await createSession(bundle.onnx, sessionOptions);
+  let session: ModelSession | null = await openSession(bundle, sessionOptions);
   const live = session;
+  try {
+    await checkPad(live, bundle);
+  } catch (e) {
+    await live.release().catch(() => undefined);
+    throw e;
+  }
 
   return {
     meta,
@@ -103,8 +159,14 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
       if (source.frameCount < 1) throw new Error('retarget: the source clip has no frames');
 
       // Cover the whole source duration (the last model frame may lie past the end; it holds the last frame).
-      const atModelFps = source.fps === meta.fps ? source
-        : resampleMotion(source, meta.fps, Math.ceil(((source.frameCount - 1) * meta.fps) / source.fps - 1e-6) + 1);
+      const modelFrames = source.fps === meta.fps ? source.frameCount
+        : Math.ceil(((source.frameCount - 1) * meta.fps) / source.fps - 1e-6) + 1;
+      if (!(modelFrames <= MAX_MODEL_FRAMES)) {
+        throw new RangeError(`retarget: the clip lasts ${+(source.frameCount / source.fps).toPrecision(4)} s ` +
+          `(${source.frameCount} frames at ${+source.fps.toPrecision(6)} fps); at the model's ${meta.fps} fps that is ` +
+          `${modelFrames} frames, above the limit of ${MAX_MODEL_FRAMES}: check the file's Frame Time, or split the clip`);
+      }
+      const atModelFps = source.fps === meta.fps ? source : resampleMotion(source, meta.fps, modelFrames);
       const T = atModelFps.frameCount;
       const { features, origin } = buildInputFeatures(atModelFps, target.offsets);
       normaliseFeatures(features, bundle.mean, bundle.std);

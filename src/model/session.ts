@@ -275,7 +275,9 @@ function wrapSession(
     if (released) throw new Error('the session has been released');
     const tensor = new ort.Tensor('float32', input, dims);
     try {
-      const result = await session.run({ [inputName]: tensor });
+      // A failed run reaches the caller as an exception carrying the same text; onnxruntime's own log line
+      // would be a second, raw copy on the console (stderr under Node): log fatal errors only.
+      const result = await session.run({ [inputName]: tensor }, { logSeverityLevel: 4 });
       const y = result[outputName];
       let data: Float32Array;
       if (y.location === 'cpu' || y.location === 'cpu-pinned') data = y.data as Float32Array;

@@ -93,20 +93,23 @@ function isAncestor(h: Hierarchy, a: number, j: number): boolean {
   return false;
 }
 
-/** Path from `a` (exclusive) down to `b` (exclusive); `a` must be an ancestor of `b`. */
+/** Path from `a` (exclusive) down to `b` (exclusive); `a` must be an ancestor of `b`. O(path length). */
 function between(h: Hierarchy, a: number, b: number): number[] {
   const path: number[] = [];
-  for (let p = h.parents[b]; p !== a && p >= 0; p = h.parents[p]) path.unshift(p);
-  return path;
+  for (let p = h.parents[b]; p !== a && p >= 0; p = h.parents[p]) path.push(p);
+  return path.reverse();
 }
 
+/** The joints below `j` in depth-first pre-order (file order for a parsed BVH). O(subtree size). */
 function descendants(h: Hierarchy, j: number): number[] {
   const out: number[] = [];
-  const stack = [...h.children[j]];
+  const stack: number[] = [];
+  for (let c = h.children[j].length - 1; c >= 0; c--) stack.push(h.children[j][c]);
   while (stack.length) {
-    const k = stack.shift()!;
+    const k = stack.pop()!;
     out.push(k);
-    stack.unshift(...h.children[k]);
+    const ch = h.children[k];
+    for (let c = ch.length - 1; c >= 0; c--) stack.push(ch[c]);
   }
   return out;
 }
@@ -209,8 +212,9 @@ export function mapJoints(
 
   // Head: by name among the chest's descendants that are not in an arm; else the end of the first such chain.
   const armRoots = ['Left', 'Right'].map((p) => m.get(`${p}Shoulder`) ?? m.get(`${p}Arm`)!);
-  const inArm = (j: number) => armRoots.some((a) => a === j || isAncestor(h, a, j));
-  const headPool = descendants(h, chest).filter((j) => !inArm(j));
+  const inArm = new Set<number>(armRoots); // the arm chains, whole (one pass each: linear in the joints)
+  for (const a of armRoots) for (const d of descendants(h, a)) inArm.add(d);
+  const headPool = descendants(h, chest).filter((j) => !inArm.has(j));
   let head = findNamed(h, headPool, HEAD_ALIASES);
   let neckOnly = false;
   if (head < 0 && headPool.length) {

@@ -65,7 +65,11 @@ export interface CanonicalRig {
   restAlign: Float32Array;
   report: MappingReport;
   /** The BVH the rig came from (its hierarchy is the template for writing this rig) and its unit scale to cm. */
-  source?: { bvh: import('../bvh/types.js').BvhFile; units: string; scale: number };
+  source?: {
+    bvh: import('../bvh/types.js').BvhFile; units: string; scale: number;
+    /** How the units were chosen (detected or given); set by `importBvh`/`rigFromBvh`. */
+    unitsChoice?: import('../io.js').UnitsChoice;
+  };
   /** Set for a rig read from a glTF/VRM character (`rigFromGltf`): how its joints sit in the file's nodes. */
   character?: import('../gltf/rig.js').GltfCharacter;
 }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 from pathlib import Path
 
@@ -95,6 +96,7 @@ def test_export_tiny_generator(tmp_path):
     o = meta["onnx"]
     assert (o["file"], o["input"], o["output"], o["inputLayout"], o["outputLayout"]) == ("model.onnx", "x", "y", "NTC", "NTC")
     assert o["opset"] >= 17
+    assert o["sha256"] == hashlib.sha256((d / "model.onnx").read_bytes()).hexdigest()  # loadBundle checks it
     t = meta["training"]
     assert t["steps"] == 7 and t["config"]["model"]["width"] == 16 and t["codeVersion"]
     assert [e["file"] for e in t["data"]] == ["test.bvh", "01_01.bvh"] and all(e["sha256"] and e["licence"] for e in t["data"])
