@@ -102,7 +102,7 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     // The windowed session runs alone, on the same normalised features (what native onnxruntime gets too).
     const session = await createSession(bundle.onnx, { executionProviders: ['wasm'], inputName: bundle.meta.onnx.input, outputName: bundle.meta.onnx.output });
     const { features } = buildInputFeatures(clip, target.offsets);
-    normaliseFeatures(features, bundle.mean, bundle.std);
+    normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
     const sessionMs: number[] = [];
     let y: Float32Array | null = null;
     for (let r = -1; r < runs; r++) {

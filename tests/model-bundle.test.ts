@@ -113,6 +113,8 @@ describe('validateMeta errors name the field', () => {
     ['normalisation.std[5]', (m: any) => { m.normalisation.std[5] = 0; }, 'field "normalisation.std[5]" must be > 0'],
     ['normalisation.mean[7]', (m: any) => { m.normalisation.mean[7] = null; }, 'field "normalisation.mean[7]" must be a finite number'],
     ['normalisation', (m: any) => { m.normalisation = [1]; }, 'field "normalisation" must be an object'],
+    ['normalisation.clip.limit', (m: any) => { m.normalisation.clip = { limit: -1, blocks: ['p'] }; }, 'field "normalisation.clip.limit" must be a positive number'],
+    ['normalisation.clip.blocks', (m: any) => { m.normalisation.clip = { limit: 10, blocks: ['x'] }; }, 'field "normalisation.clip.blocks" must be a list of input block names (p, q, r, s)'],
     ['height.joints', (m: any) => { m.height.joints = ['Spine']; }, 'field "height.joints" must equal'],
     ['onnx.file', (m: any) => { m.onnx.file = '../x.onnx'; }, 'field "onnx.file" must be a file name relative to the bundle directory'],
     ['onnx.input', (m: any) => { delete m.onnx.input; }, 'field "onnx.input" is missing'],

@@ -9,6 +9,8 @@ import {
   CANONICAL_JOINTS, CANONICAL_PARENTS, buildInputFeatures, contactMetrics, copyRetarget, floorHeight, footContacts, footSkate, forwardKinematics,
   height, hipHeight, kneeAngles, kneePop, mseHLong, targetFloor, mseHShort, resampleMotion, rmsError, smoothnessRatio, type Motion, type Skeleton,
 } from '../src/index.js';
+import { clipLimits } from '../src/model/bundle.js';
+import { normaliseFeatures } from '../src/model/features.js';
 
 const V = JSON.parse(readFileSync(join(import.meta.dirname, 'fixtures', 'shared_vectors.json'), 'utf8'));
 const flat = (a: unknown) => Float32Array.from((a as number[]).flat(3) as number[]);
@@ -40,6 +42,14 @@ describe('shared test vectors (Python <-> TypeScript)', () => {
   });
   it('the 223 network input features', () => {
     close(buildInputFeatures(motion, B.offsets).features, flat(V.features), 1e-4);
+  });
+  it('input normalisation: the floored std, then the clamp of p and s', () => {
+    const N = V.normalisation;
+    const inputBlocks = [{ name: 'p', size: 66 }, { name: 'q', size: 88 }, { name: 'r', size: 3 }, { name: 's', size: 66 }];
+    const limits = clipLimits({ inputBlocks, normalisation: { mean: N.mean, std: N.std, clip: N.clip } });
+    const x = normaliseFeatures(buildInputFeatures(motion, B.offsets).features, N.mean, N.std, limits);
+    close(x, flat(N.normalised), 1e-3);
+    expect(Math.max(...Array.from(x, Math.abs))).toBe(N.clip.limit);
   });
   it('the copy retarget', () => {
     const c = copyRetarget(motion, B);

@@ -6,6 +6,7 @@ Commands:
   train     train the generator (training/train.py)
   export    checkpoint -> public/models/<name>/{model.onnx, model.json, MODEL_CARD.md}
   evaluate  the evaluation protocol on the validation split, network vs the copy baseline
+  renormalise  apply the input-normalisation rule (std floor, clamp) to an exported bundle, no retraining
 
 `python -m training <command> --help` for the options of each.
 """
@@ -48,7 +49,14 @@ def _evaluate(argv):
     return main_evaluate(argv)
 
 
-COMMANDS = {"fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "evaluate": _evaluate}
+def _renormalise(argv):
+    from .renormalise import main_renormalise
+
+    return main_renormalise(argv)
+
+
+COMMANDS = {"fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "evaluate": _evaluate,
+            "renormalise": _renormalise}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics as M
+from .normalisation import clip_limits
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = REPO / "training" / "data" / "prepared"
@@ -47,6 +48,8 @@ class _Runner:
     pad_right = 40
     mean: np.ndarray
     std: np.ndarray
+    #: per-channel clamp limits of the normalised input (training/features.py ``clip_limits``)
+    clip: np.ndarray | None = None
     fps: float = 30.0
     config: dict = {}
     name = "network"
@@ -56,7 +59,10 @@ class _Runner:
 
     def infer(self, features: np.ndarray, window: int = 2048) -> np.ndarray:
         """features ``[T, 223]`` (un-normalised) -> raw outputs ``[T, 91]`` (float64)."""
-        x = ((features - self.mean) / self.std).astype(np.float32)
+        x = (features - self.mean) / self.std
+        if self.clip is not None:
+            x = np.clip(x, -self.clip, self.clip)
+        x = x.astype(np.float32)
         T = x.shape[0]
         xp = np.concatenate([np.repeat(x[:1], self.pad_left, 0), x, np.repeat(x[-1:], self.pad_right, 0)], 0)
         out = []
@@ -79,6 +85,7 @@ class TorchRunner(_Runner):
         self.config = config
         self.mean = np.asarray(norm["mean"], np.float64)
         self.std = np.asarray(norm["std"], np.float64)
+        self.clip = clip_limits()
         self.pad_left = int(getattr(gen, "pad_left", 40))
         self.pad_right = int(getattr(gen, "pad_right", 40))
         self.fps = float(config.get("fps", config.get("data", {}).get("fps", 30.0)) or 30.0)
@@ -104,6 +111,8 @@ class OnnxRunner(_Runner):
         self.output = self.meta["onnx"]["output"]
         self.mean = np.asarray(self.meta["normalisation"]["mean"], np.float64)
         self.std = np.asarray(self.meta["normalisation"]["std"], np.float64)
+        c = self.meta["normalisation"].get("clip")
+        self.clip = clip_limits(clipped=tuple(c["blocks"]), limit=float(c["limit"])) if c else None
         self.pad_left = int(self.meta.get("padLeft", self.meta["pad"]))
         self.pad_right = int(self.meta.get("padRight", self.meta["pad"]))
         self.fps = float(self.meta["fps"])

@@ -241,14 +241,24 @@ def training_log_summary(run_dir: Path | None, up_to_step: int | None = None) ->
     return {"loggedSteps": steps, "stepSeconds": round(secs, 1), "lastTrain": last, "lastVal": last_val}
 
 
+def normalisation_rule(fraction: float, typical_min: float, limit: float, blocks) -> dict:
+    """model.json's record of the std floor and the clamp (training/normalisation.py), read by the library."""
+    return {
+        "stdFloor": {"fraction": fraction, "of": f"the median std of the channel's input block over the block's "
+                     f"channels with std >= {typical_min} x the block's largest"},
+        "clip": {"limit": limit, "blocks": list(blocks)},
+    }
+
+
 def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data: list[dict], steps: int,
                      metrics: dict | None, log: dict) -> dict:
     from .features import INPUT_BLOCKS, OUTPUT_BLOCKS
     from .skeleton import CANONICAL, JOINTS, PARENTS
 
     pl, pr = check["padLeft"], check["padRight"]
-    std = np.asarray(norm["std"], np.float64)
-    std = np.where(std < 1e-6, 1.0, std)
+    from .normalisation import CLIP_BLOCKS, CLIP_LIMIT, STD_FLOOR_FRACTION, STD_TYPICAL_MIN, floor_std
+
+    std = floor_std(np.asarray(norm["std"], np.float64))  # load_generator floored it already: idempotent
     cfg = {k: v for k, v in config.items() if not k.startswith("_")}
     doc = {
         "format": "tdcn-retarget-model",
@@ -265,7 +275,8 @@ def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data
         "inputBlocks": [{"name": n, "size": int(s)} for n, s in INPUT_BLOCKS],
         "outputBlocks": [{"name": n, "size": int(s)} for n, s in OUTPUT_BLOCKS],
         "normalisation": {"mean": [float(v) for v in np.asarray(norm["mean"], np.float64)],
-                          "std": [float(v) for v in std]},
+                          "std": [float(v) for v in std],
+                          **normalisation_rule(STD_FLOOR_FRACTION, STD_TYPICAL_MIN, CLIP_LIMIT, CLIP_BLOCKS)},
         "height": {"joints": list(CANONICAL["heightJoints"]), "definition": "sum of offset lengths"},
         "onnx": {
             "file": "model.onnx", "input": "x", "output": "y", "inputLayout": "NTC", "outputLayout": "NTC",
@@ -409,6 +420,9 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
         f"- ONNX: input `x` {meta['onnx']['inputShape']} float32 (normalised with model.json's mean/std, edge-padded), "
         f"output `y` {meta['onnx']['outputShape']}, opset {meta['onnx']['opset']}; onnxruntime vs torch max abs "
         f"difference {meta['onnx']['parityMaxAbsDiff']:.2g} at export",
+        f"- input normalisation: every std floored at {meta['normalisation']['stdFloor']['fraction']:g} x {meta['normalisation']['stdFloor']['of']}; "
+        f"normalised {', '.join(meta['normalisation']['clip']['blocks'])} clamped to +-{meta['normalisation']['clip']['limit']:g} "
+        "(training/normalisation.py)",
         "",
         "## Training",
         "",

@@ -13,6 +13,16 @@ from __future__ import annotations
 
 import torch
 
+from .normalisation import (  # noqa: F401  (re-exported: the normalisation rule lives with the features)
+    CLIP_BLOCKS,
+    CLIP_LIMIT,
+    INPUT_BLOCKS,
+    STD_FLOOR_FRACTION,
+    STD_TYPICAL_MIN,
+    clip_limits,
+    floor_std,
+    raw_std,
+)
 from .quaternion import qcanonical, qconj, qnormalize, qrot
 from .skeleton import NUM_JOINTS, forward_kinematics, height
 
@@ -32,10 +42,16 @@ __all__ = [
     "split_outputs",
     "decode_outputs",
     "compute_normalisation",
+    "STD_FLOOR_FRACTION",
+    "STD_TYPICAL_MIN",
+    "CLIP_LIMIT",
+    "CLIP_BLOCKS",
+    "raw_std",
+    "floor_std",
+    "clip_limits",
 ]
 
 J = NUM_JOINTS
-INPUT_BLOCKS = [("p", 3 * J), ("q", 4 * J), ("r", 3), ("s", 3 * J)]
 OUTPUT_BLOCKS = [("q", 4 * J), ("r", 3)]
 NUM_INPUT = sum(n for _, n in INPUT_BLOCKS)  # 223
 NUM_OUTPUT = sum(n for _, n in OUTPUT_BLOCKS)  # 91
@@ -108,9 +124,13 @@ def build_features(
     return features_from_positions(positions, rotations, root, height(offsets_source), tgt, origin)
 
 
-def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
-    """``(x - mean) / std`` per channel; x ``[..., C]``, mean/std ``[C]``."""
-    return (x - mean) / std
+def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, clip: torch.Tensor | None = None) -> torch.Tensor:
+    """``(x - mean) / std`` per channel, clamped to ``[-clip, clip]`` per channel when ``clip`` is given (the
+    TypeScript ``normaliseFeatures`` computes the same); x ``[..., C]``, mean/std/clip ``[C]``."""
+    y = (x - mean) / std
+    if clip is not None:
+        y = torch.maximum(torch.minimum(y, clip), -clip)
+    return y
 
 
 def denormalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
@@ -150,10 +170,10 @@ def decode_outputs(
 
 
 @torch.no_grad()
-def compute_normalisation(features: torch.Tensor, min_std: float = 1e-6) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-channel mean and std over all leading dims of ``[..., C]``; std below ``min_std`` is stored as 1."""
+def compute_normalisation(features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per-channel mean and std over all leading dims of ``[..., C]``; each std floored per block
+    (``floor_std``)."""
     flat = features.reshape(-1, features.shape[-1]).double()
     mean = flat.mean(0)
-    std = flat.std(0, unbiased=False)
-    std = torch.where(std < min_std, torch.ones_like(std), std)
+    std = torch.as_tensor(floor_std(flat.std(0, unbiased=False).cpu().numpy()), dtype=torch.float64)
     return mean.float(), std.float()

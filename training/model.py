@@ -264,6 +264,12 @@ def load_generator(checkpoint_path: str | Path, map_location: str = "cpu"):
     gen = build_generator(config)
     gen.load_state_dict(ckpt["generator"])
     gen.eval()
+    # Checkpoints from before the std floor stored constant channels as 1 and kept noise-level stds: apply the
+    # floor (training/normalisation.py) so the graph's input skip, model.json and evaluation all use it.
+    from .normalisation import floor_std, raw_std
+
+    floored = floor_std(raw_std(gen.in_std.detach().cpu().numpy()))
+    gen.set_normalisation(gen.in_mean.detach().clone(), torch.as_tensor(floored, dtype=torch.float32))
     norm = {"mean": gen.in_mean.detach().cpu().numpy().copy(), "std": gen.in_std.detach().cpu().numpy().copy()}
     config["_checkpoint"] = {"step": int(ckpt.get("step", 0)), "path": str(checkpoint_path)}
     return gen, config, norm

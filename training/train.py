@@ -33,7 +33,7 @@ import numpy as np
 import torch
 
 from .data import DEFAULT_DATA_CONFIG, MotionDataset
-from .features import build_features, edge_pad, features_from_positions, normalise, split_outputs
+from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, split_outputs
 from .losses import (
     DEFAULT_WEIGHTS,
     adversarial_loss,
@@ -230,6 +230,7 @@ class Trainer:
         pl, pr = self.G.pad_left, self.G.pad_right
         W = rot.shape[1] - pl - pr
         mean, std = self.G.in_mean, self.G.in_std
+        clip = torch.as_tensor(clip_limits(), dtype=std.dtype, device=std.device)
         lc = self.cfg["loss"]
         beta = float(lc.get("smooth_l1_beta", 1.0))
 
@@ -242,7 +243,7 @@ class Trainer:
 
         # A -> B
         x_a = build_features(rot, root, off_a, off_b, origin)
-        y_b = self._net(generator, normalise(x_a, mean, std))
+        y_b = self._net(generator, normalise(x_a, mean, std, clip))
         qb_raw, r_b = split_outputs(y_b)
         q_b = qnormalize(qb_raw)
         root_b = r_b * h_b[:, None, None] + origin[:, None]
@@ -252,7 +253,7 @@ class Trainer:
         s_a = off_a.clone()
         s_a[:, 0] = 0.0
         x_b = features_from_positions(pos_b, q_b, root_b, h_b, s_a, origin)
-        y_c = self._net(generator, normalise(edge_pad(x_b, pl, pr), mean, std))
+        y_c = self._net(generator, normalise(edge_pad(x_b, pl, pr), mean, std, clip))
         qc_raw, r_c = split_outputs(y_c)
         q_c = qnormalize(qc_raw)
         root_c = r_c * h_a[:, None, None] + origin[:, None]

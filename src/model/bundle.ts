@@ -40,8 +40,17 @@ export interface ModelMeta {
   inputBlocks: FeatureBlock[];
   /** Per-frame output channels in order: q (4J), r (3). */
   outputBlocks: FeatureBlock[];
-  /** Input normalisation `(x - mean) / std`, each `[F_in]`. */
-  normalisation: { mean: number[]; std: number[] };
+  /**
+   * Input normalisation `(x - mean) / std`, each `[F_in]`, then, where `clip` is given, the channels of the
+   * named input blocks are clamped to `[-clip.limit, clip.limit]` (docs/ARCHITECTURE.md, "Network features").
+   * `stdFloor` records how the stds were floored at export (informative; `std` already holds the result).
+   */
+  normalisation: {
+    mean: number[];
+    std: number[];
+    clip?: { limit: number; blocks: string[] };
+    stdFloor?: { fraction: number; of: string };
+  };
   height: { joints: string[]; definition: string };
   onnx: {
     file: string;
@@ -73,6 +82,8 @@ export interface ModelBundle {
   mean: Float32Array;
   /** Normalisation std `[F_in]` (all > 0). */
   std: Float32Array;
+  /** Largest |normalised input| per channel `[F_in]` (Infinity where the bundle clips nothing). */
+  clip: Float32Array;
   /** Number of input channels per frame (223 for 22 joints). */
   inputChannels: number;
   /** Number of output channels per frame (91 for 22 joints). */
@@ -216,6 +227,16 @@ export function validateMeta(json: unknown): ModelMeta {
   std.forEach((s, i) => {
     if (!(s > 0)) fail(`normalisation.std[${i}]`, `must be > 0 (store 1 for constant channels), got ${s}`);
   });
+  if (norm.clip !== undefined) {
+    if (!isObject(norm.clip)) fail('normalisation.clip', 'must be an object {limit, blocks}');
+    const limit = get(norm.clip, 'limit', 'normalisation.clip.limit');
+    if (typeof limit !== 'number' || !Number.isFinite(limit) || limit <= 0) fail('normalisation.clip.limit', 'must be a positive number');
+    const names = get(norm.clip, 'blocks', 'normalisation.clip.blocks');
+    const known = inputBlocks.map((b) => b.name);
+    if (!Array.isArray(names) || names.some((n) => typeof n !== 'string' || !known.includes(n))) {
+      fail('normalisation.clip.blocks', `must be a list of input block names (${known.join(', ')})`);
+    }
+  }
 
   const h = obj(m, 'height');
   const hj = get(h, 'joints', 'height.joints');
@@ -339,6 +360,23 @@ async function sha256Hex(bytes: Uint8Array): Promise<string | null> {
 }
 
 /**
+ * Per-channel clip limits `[F_in]` of a model.json's normalisation: `clip.limit` on the channels of the
+ * clipped blocks, Infinity elsewhere (all Infinity without `clip`). Python: training/normalisation.py
+ * `clip_limits`.
+ */
+export function clipLimits(meta: Pick<ModelMeta, 'inputBlocks' | 'normalisation'>): Float32Array {
+  const out = new Float32Array(meta.inputBlocks.reduce((a, b) => a + b.size, 0)).fill(Infinity);
+  const clip = meta.normalisation.clip;
+  if (!clip) return out;
+  let start = 0;
+  for (const b of meta.inputBlocks) {
+    if (clip.blocks.includes(b.name)) out.fill(clip.limit, start, start + b.size);
+    start += b.size;
+  }
+  return out;
+}
+
+/**
  * Load and validate a model bundle.
  *
  * @param source
@@ -384,6 +422,7 @@ export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
     onnx: raw.onnx,
     mean: Float32Array.from(meta.normalisation.mean),
     std: Float32Array.from(meta.normalisation.std),
+    clip: clipLimits(meta),
     inputChannels,
     outputChannels,
     onnxLocation,

@@ -109,22 +109,33 @@ export function buildInputFeatures(source: Motion, targetOffsets: Float32Array):
 }
 
 /**
- * Normalise features in place: `x = (x - mean) / std` per channel.
+ * Normalise features in place: `x = (x - mean) / std` per channel, then clamped to `[-clip, clip]` per channel
+ * where `clip` is given (the bundle's limits, Infinity for channels it does not clip). Python's
+ * `training.features.normalise` computes the same.
  * @param features `[T, C]` float32.
  * @param mean `[C]`.
  * @param std `[C]` (all non-zero).
+ * @param clip optional `[C]` limits (> 0, Infinity for none).
  * @returns `features`.
  */
 export function normaliseFeatures(
-  features: Float32Array, mean: ArrayLike<number>, std: ArrayLike<number>,
+  features: Float32Array, mean: ArrayLike<number>, std: ArrayLike<number>, clip?: ArrayLike<number>,
 ): Float32Array {
   const C = mean.length;
   if (std.length !== C) throw new Error(`normaliseFeatures: mean has ${C} channels but std has ${std.length}`);
+  if (clip && clip.length !== C) throw new Error(`normaliseFeatures: mean has ${C} channels but clip has ${clip.length}`);
   if (features.length % C !== 0) throw new Error(`normaliseFeatures: features length ${features.length} is not a multiple of ${C}`);
   const inv = new Float64Array(C);
-  for (let c = 0; c < C; c++) inv[c] = 1 / std[c];
+  const hi = new Float64Array(C).fill(Infinity);
+  for (let c = 0; c < C; c++) {
+    inv[c] = 1 / std[c];
+    if (clip) hi[c] = clip[c];
+  }
   for (let i = 0; i < features.length; i += C) {
-    for (let c = 0; c < C; c++) features[i + c] = (features[i + c] - mean[c]) * inv[c];
+    for (let c = 0; c < C; c++) {
+      const z = (features[i + c] - mean[c]) * inv[c];
+      features[i + c] = z > hi[c] ? hi[c] : z < -hi[c] ? -hi[c] : z;
+    }
   }
   return features;
 }

@@ -169,7 +169,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
       const atModelFps = source.fps === meta.fps ? source : resampleMotion(source, meta.fps, modelFrames);
       const T = atModelFps.frameCount;
       const { features, origin } = buildInputFeatures(atModelFps, target.offsets);
-      normaliseFeatures(features, bundle.mean, bundle.std);
+      normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
       const y = await runWindowed(session, features, T, {
         pad: meta.pad,
         windowSize: opts.windowSize,
