@@ -1,6 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { bvhToMotion, motionToBvh, parseBvh, writeBvh, type BvhFile } from '../src/bvh/index.js';
 import type { Motion } from '../src/skeleton/types.js';
+import { forwardKinematics } from '../src/math/fk.js';
 import { readData, REAL_BVH_FILES } from './helpers/data.js';
 import { rng } from './helpers/random.js';
 
@@ -104,23 +105,31 @@ describe('round trips on the real files', () => {
       expect(b.warnings).toBeUndefined();
     });
 
-    it(`${name}: bvhToMotion(motionToBvh(m)) equals m (rotations up to sign) to 1e-4`, () => {
+    it(`${name}: bvhToMotion(motionToBvh(m)) gives m's world positions and rotations (1e-4), in every reading`, () => {
       const file = parseBvh(readData(name), { fileName: name });
       const { motion: m, scale } = bvhToMotion(file);
       const back = motionToBvh(m, file, scale);
-      expect(back.channelCount).toBe(file.channelCount);
       expect(back.frameCount).toBe(file.frameCount);
       expect(Math.abs(back.frameTime - file.frameTime)).toBeLessThan(1e-12);
-      // Through the text as well, as a user would save it.
-      const again = bvhToMotion(parseBvh(writeBvh(back)));
-      for (const m2 of [bvhToMotion(back).motion, again.motion]) {
+      // The writing rule: position channels (with a zero OFFSET) on the root and on joints that move.
+      const J = m.skeleton.names.length;
+      back.joints.forEach((j, i) => {
+        const moves = i === 0 || (m.translations !== undefined && Array.from({ length: m.frameCount }, (_, f) =>
+          [0, 1, 2].some((k) => m.translations![(f * J + i) * 3 + k] !== m.translations![i * 3 + k])).some(Boolean));
+        expect(j.channels.filter((c) => c.endsWith('position')).length, j.name).toBe(moves ? 3 : 0);
+        if (moves) expect(j.offset).toEqual([0, 0, 0]);
+        expect(j.channels.filter((c) => c.endsWith('rotation')), j.name).toEqual(file.joints[i].channels.filter((c) => c.endsWith('rotation')));
+      });
+      const world = (x: Motion) => forwardKinematics(x.skeleton.parents, x.skeleton.offsets, x.rotations, x.rootPositions, x.translations).positions;
+      const want = world(m);
+      // Through the text as well, as a user would save it; and in both readings of position channels.
+      const text = writeBvh(back);
+      for (const m2 of [bvhToMotion(back).motion, ...(['auto', 'absolute', 'relative'] as const).map((mode) =>
+        bvhToMotion(parseBvh(text), { positionChannels: mode }).motion)]) {
         expect(m2.skeleton.names).toEqual(m.skeleton.names);
         expect(Array.from(m2.skeleton.parents)).toEqual(Array.from(m.skeleton.parents));
-        expect(maxAbsDiff(m2.skeleton.offsets, m.skeleton.offsets)).toBeLessThan(1e-4);
         expect(maxRotDiff(m2.rotations, m.rotations)).toBeLessThan(1e-4);
-        expect(maxAbsDiff(m2.rootPositions, m.rootPositions)).toBeLessThan(1e-4 * Math.max(1, scale));
-        if (m.translations) expect(maxAbsDiff(m2.translations!, m.translations)).toBeLessThan(1e-4 * Math.max(1, scale));
-        else expect(m2.translations).toBeUndefined();
+        expect(maxAbsDiff(world(m2), want)).toBeLessThan(1e-4 * Math.max(1, scale));
         expect(m2.fps).toBeCloseTo(m.fps, 9);
       }
       // Euler curves are unwrapped: no jump of more than 180 degrees between frames on any rotation channel.

@@ -190,32 +190,61 @@ function unwrap(a: number, prev: number): number {
   return a - 360 * Math.round((a - prev) / 360);
 }
 
+/** A joint name every BVH reader reads whole: whitespace runs become `_` (see {@link motionToBvh}). */
+export function portableJointName(name: string): string {
+  return name.trim().replace(/\s+/g, '_');
+}
+
 /**
- * The inverse of {@link bvhToMotion}: a BVH file with the template's joints, names, OFFSETs, End Sites and
- * channel layout, and the motion's frames written into those channels.
+ * Whether joint j's translation changes over the motion (only possible with `translations`); exact comparison,
+ * so a translation that is constant in the data is written as an OFFSET.
+ */
+function translationVaries(motion: Motion, j: number): boolean {
+  const t = motion.translations;
+  if (!t) return false;
+  const J = motion.skeleton.names.length;
+  const o = j * 3;
+  for (let f = 1; f < motion.frameCount; f++) {
+    const i = (f * J + j) * 3;
+    if (t[i] !== t[o] || t[i + 1] !== t[o + 1] || t[i + 2] !== t[o + 2]) return true;
+  }
+  return false;
+}
+
+/**
+ * The inverse of {@link bvhToMotion}: a BVH file with the template's joints, names, hierarchy, rotation channel
+ * orders and End Sites, and the motion's frames, laid out so that every common reader reads the same
+ * positions (the writing rule, docs/ARCHITECTURE.md "Writing BVH"). Readers disagree on position channels:
+ * three.js' BVHLoader adds them to the OFFSET, Blender, bvhio and bvhTools let them replace it. So:
  *
- * - Rotations: Euler angles in each joint's own channel order (`qtoEulerDegAt`), unwrapped per channel across
+ * - joint names keep their spelling except that runs of whitespace become `_` (three.js' BVHLoader and bvhio
+ *   cut a name at its first space, so `Bip01 L Thigh` would come back as `Bip01`, the same as its siblings;
+ *   the mapper reads both spellings alike);
+ * - a joint gets position channels only where the motion moves it: the root always (its world position), a
+ *   non-root joint when `translations` change over the clip; its OFFSET is then written as zero, so adding
+ *   and replacing give the same position. The template's position channels are kept in their places when it
+ *   has all three; otherwise `Xposition Yposition Zposition` come first;
+ * - every other joint has no position channels and its OFFSET is its bone: the template's OFFSET where the
+ *   template has no position channels for it, else its (constant) translation in the motion (the skeleton's
+ *   offset, or frame 0 of `translations`);
+ * - rotations: Euler angles in each joint's own channel order (`qtoEulerDegAt`), unwrapped per channel across
  *   frames (a multiple of 360 degrees is added so curves do not jump at +-180; the rotation is unchanged).
- * - Joints with fewer than three rotation channels (approximation): two channels `AB` take the first two angles
- *   of the `ABC` decomposition (C the missing axis, applied last), one channel `A` takes the twist of the
+ *   Joints with fewer than three rotation channels (approximation): two channels `AB` take the first two
+ *   angles of the `ABC` decomposition (C the missing axis, applied last), one channel `A` takes the twist of the
  *   rotation about A (`2 atan2(q_A, q_w)`, the closest rotation about that axis). Both are exact when the
  *   rotation is expressible with the joint's channels, which is always the case for motion read from the same
- *   file; otherwise the part the channels cannot hold is dropped.
- * - Position channels: the root's from `rootPositions`, other joints' from `translations` (or the skeleton
- *   offsets when the motion has none), divided by `scale`; for joints whose channels the template uses as
- *   displacements (`positionChannelsRelative(template, j, options.positionChannels)`, decided on the
- *   template's own frame 0, so the same decision `bvhToMotion` made on it) the OFFSET is subtracted.
- * - frameTime = 1 / fps.
+ *   file; otherwise the part the channels cannot hold is dropped;
+ * - lengths are divided by `scale` (file units); frameTime = 1 / fps.
+ *
+ * Read back with {@link bvhToMotion} in any `positionChannels` mode, the file gives the motion's world
+ * positions (a zero OFFSET reads as absolute in `'auto'`).
  *
  * @param motion motion on the template's skeleton (same joint count and names, in the same order)
- * @param template the file whose hierarchy and channel layout are kept
+ * @param template the file whose hierarchy, names, rotation channel orders and End Sites are kept
  * @param scale centimetres per file unit (as returned by `bvhToMotion` / `detectUnits`)
- * @param options `positionChannels` as given to `bvhToMotion` (default `'auto'`)
  * @throws Error when the motion's joints do not match the template's
  */
-export function motionToBvh(
-  motion: Motion, template: BvhFile, scale: number, options: { positionChannels?: PositionChannelMode } = {},
-): BvhFile {
+export function motionToBvh(motion: Motion, template: BvhFile, scale: number): BvhFile {
   const J = template.joints.length;
   const names = motion.skeleton.names;
   if (names.length !== J) {
@@ -235,25 +264,39 @@ export function motionToBvh(
     throw new Error(`motion.translations has fewer than ${F} x ${J} vectors`);
   }
 
-  const joints: BvhJoint[] = template.joints.map((j) => ({
-    name: j.name,
-    parent: j.parent,
-    offset: [j.offset[0], j.offset[1], j.offset[2]],
-    channels: j.channels.slice(),
-    channelStart: j.channelStart,
-    endSites: j.endSites.map((e) => [e[0], e[1], e[2]] as [number, number, number]),
-  }));
-  const C = template.channelCount;
-  const values = new Float64Array(F * C);
   const rot = motion.rotations, rootP = motion.rootPositions, tr = motion.translations;
   const offs = motion.skeleton.offsets;
   const inv = 1 / scale;
+  // The layout: channels per joint (position channels only where the joint moves), OFFSETs, columns.
+  let C = 0;
+  const joints: BvhJoint[] = template.joints.map((tj, j) => {
+    const moves = j === 0 || translationVaries(motion, j);
+    const rotations = tj.channels.filter((ch) => ch.endsWith('rotation'));
+    const hasAllPositions = ['Xposition', 'Yposition', 'Zposition'].every((p) => tj.channels.includes(p as ChannelName));
+    const channels: ChannelName[] = !moves ? rotations
+      : hasAllPositions ? tj.channels.slice() : ['Xposition', 'Yposition', 'Zposition', ...rotations];
+    // A still joint's bone: the template's own OFFSET where the template has no position channels (exact, no
+    // unit round trip), else the motion's translation (its rest offset, or frame 0 of constant translations).
+    const rest: [number, number, number] = moves ? [0, 0, 0]
+      : !tj.channels.some((ch) => ch.endsWith('position')) ? [tj.offset[0], tj.offset[1], tj.offset[2]]
+      : tr && F > 0 ? [tr[j * 3] * inv, tr[j * 3 + 1] * inv, tr[j * 3 + 2] * inv]
+      : [offs[j * 3] * inv, offs[j * 3 + 1] * inv, offs[j * 3 + 2] * inv];
+    const joint: BvhJoint = {
+      ...tj,
+      name: portableJointName(tj.name),
+      offset: rest,
+      channels,
+      channelStart: C,
+      endSites: tj.endSites.map((e) => [e[0], e[1], e[2]] as [number, number, number]),
+    };
+    C += channels.length;
+    return joint;
+  });
+  const values = new Float64Array(F * C);
   const e = new Float64Array(3);
 
-  const mode = options.positionChannels ?? 'auto';
   for (let j = 0; j < J; j++) {
     const { rotIdx, posIdx } = layoutOf(joints[j]);
-    const rel = positionChannelsRelative(template, j, mode);
     const order = rotationOrder(joints[j]);
     const nr = order.length;
     const full = nr === 3 ? order : nr === 2 ? order + missingAxis(order) : '';
@@ -275,8 +318,7 @@ export function motionToBvh(
       for (let k = 0; k < 3; k++) {
         const pi = posIdx[k];
         if (pi < 0) continue;
-        const cm = j === 0 ? rootP[f * 3 + k] : tr ? tr[(f * J + j) * 3 + k] : offs[j * 3 + k];
-        values[row + pi] = cm * inv - (rel ? joints[j].offset[k] : 0);
+        values[row + pi] = (j === 0 ? rootP[f * 3 + k] : tr![(f * J + j) * 3 + k]) * inv;
       }
     }
   }
