@@ -12,7 +12,12 @@
  * - inference: onnxruntime-web WASM under Node, 1 and 2 threads: `retargeter.retarget` onto the `child` preset
  *   (features, normalisation, windowed inference, decoding), and the windowed session runs alone;
  * - export: exportBvh of a retargeted clip onto the preset's own rig (back to file joints, Euler angles, text);
- * - end to end: BVH text -> importBvh -> retarget -> exportBvh text (1 thread, the CLI's default).
+ * - end to end: BVH text -> importBvh -> retarget -> exportBvh text (1 thread, the CLI's default);
+ * - character: one of ../shared/characters/valid (or --character FILE) as the target of the page's sample
+ *   (public/samples/cmu_01_01_jumps.bvh, 600 frames): GLB bytes -> rigFromGltf, BVH text -> importBvh, TDCN
+ *   retarget on WASM (1 thread; the model is loaded beforehand, as the page does at start), and the
+ *   character's GLB with the animation (addAnimationToGltf). `--character-only` runs just this and replaces
+ *   the "Character target" section of --out, leaving the rest of the file as it is.
  * Every (stage, size, threads) runs in its own Node process (`--worker`), so its peak RSS is its own; the times
  * are medians of --runs runs after one warm-up run. Then scripts/bench_native.py runs native onnxruntime on the
  * same model and the same normalised input (checked against the WASM output), counts the model's FLOPs per frame
@@ -27,6 +32,9 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
 import { bvhToMotion, parseBvh } from '../src/bvh/index.js';
 import { exportBvh, importBvh } from '../src/io.js';
+import { rigFromGltf } from '../src/gltf/rig.js';
+import { addAnimationToGltf } from '../src/gltf/animation.js';
+import { avatarFiles, AVATAR_DIR } from '../tests/helpers/characters.js';
 import { forwardKinematics } from '../src/math/fk.js';
 import { loadBundle } from '../src/model/bundle.js';
 import { buildInputFeatures, normaliseFeatures } from '../src/model/features.js';
@@ -43,7 +51,8 @@ const DEFAULT_MODEL = join(REPO, 'public', 'models', 'default');
 const SELF = fileURLToPath(import.meta.url);
 const TSX = join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs');
 
-type Stage = 'parse' | 'canonicalise' | 'fk' | 'infer' | 'export' | 'e2e';
+type Stage = 'parse' | 'canonicalise' | 'fk' | 'infer' | 'export' | 'e2e' | 'character';
+const SAMPLE = join(REPO, 'public', 'samples', 'cmu_01_01_jumps.bvh');
 
 interface WorkerResult {
   stage: Stage; frames: number; threads: number; ms: number[];
@@ -52,6 +61,9 @@ interface WorkerResult {
   sessionCreateMs?: number;
   rssBeforeMB: number; peakRssMB: number; heapMB: number;
   backend?: string;
+  /** character only: medians of the parts (ms) and what was measured. */
+  parts?: { rigMs: number; importMs: number; retargetMs: number; exportMs: number };
+  character?: { file: string; bytes: number; joints: number; frames: number; glbBytes: number };
 }
 
 const median = (xs: number[]): number => {
@@ -63,7 +75,8 @@ const MB = (bytes: number) => bytes / 2 ** 20;
 
 // ------------------------------------------------------------------------------------------------ worker
 
-async function worker(stage: Stage, frames: number, threads: number, runs: number, modelDir: string, window: number, dump?: string): Promise<WorkerResult> {
+async function worker(stage: Stage, frames: number, threads: number, runs: number, modelDir: string, window: number, dump?: string, characterFile?: string): Promise<WorkerResult> {
+  if (stage === 'character') return characterWorker(characterFile!, runs, modelDir, window);
   const { text } = generateClip(frames);
   const ms: number[] = [];
   const time = async (fn: () => unknown | Promise<unknown>) => {
@@ -142,6 +155,70 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
   return out;
 }
 
+/** The character stage: avatar GLB + the sample BVH -> the avatar's GLB with the TDCN animation (WASM, 1 thread). */
+async function characterWorker(file: string, runs: number, modelDir: string, window: number): Promise<WorkerResult> {
+  const bytes = new Uint8Array(readFileSync(file));
+  const text = readFileSync(SAMPLE, 'utf8');
+  const bundle = await loadBundle(modelDir);
+  const rssBefore = MB(process.memoryUsage().rss);
+  const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'], numThreads: 1 });
+  const ms: number[] = [], rigMs: number[] = [], importMs: number[] = [], retargetMs: number[] = [], exportMs: number[] = [];
+  let info: WorkerResult['character'];
+  for (let r = -1; r < runs; r++) {
+    const t0 = performance.now();
+    const rig = await rigFromGltf(bytes, { fileName: file });
+    const t1 = performance.now();
+    const src = importBvh(text, { fileName: 'cmu_01_01_jumps.bvh' });
+    const t2 = performance.now();
+    const res = await retargeter.retarget(src.clip, rig.skeleton, { windowSize: window });
+    const t3 = performance.now();
+    const glb = addAnimationToGltf(bytes, res.motion, rig);
+    const t4 = performance.now();
+    if (r < 0) continue;
+    ms.push(t4 - t0); rigMs.push(t1 - t0); importMs.push(t2 - t1); retargetMs.push(t3 - t2); exportMs.push(t4 - t3);
+    info = { file: relative(REPO, file), bytes: bytes.length, joints: rig.fileSkeleton.names.length, frames: src.clip.frameCount, glbBytes: glb.length };
+  }
+  await retargeter.dispose();
+  return {
+    stage: 'character', frames: info!.frames, threads: 1, ms, rssBeforeMB: rssBefore, peakRssMB: process.resourceUsage().maxRSS / 1024,
+    heapMB: MB(process.memoryUsage().heapUsed), backend: retargeter.backend, character: info,
+    parts: { rigMs: median(rigMs), importMs: median(importMs), retargetMs: median(retargetMs), exportMs: median(exportMs) },
+  };
+}
+
+/** The "Character target" section of the markdown. */
+function characterSection(w: WorkerResult | null, runs: number): string {
+  const L = ['## Character target', ''];
+  if (!w) {
+    L.push('Not measured: no avatar in ../shared/characters/valid and no --character FILE.', '');
+    return L.join('\n');
+  }
+  const c = w.character!, p = w.parts!;
+  L.push(`\`${c.file}\` (${(c.bytes / 2 ** 20).toFixed(2)} MB, ${c.joints} joints, meshopt-compressed) as the target of the page's sample (\`public/samples/cmu_01_01_jumps.bvh\`, ${c.frames} frames): GLB bytes -> \`rigFromGltf\` (meshopt-decoded inverse bind matrices included), BVH text -> \`importBvh\`, TDCN retarget on onnxruntime-web WASM under Node (1 thread, windows of 512; the model is loaded once beforehand, as the page does at start), and \`addAnimationToGltf\` (a ${(c.glbBytes / 2 ** 20).toFixed(2)} MB GLB). Median of ${runs} runs after a warm-up run. Target: at most 2 s.`, '');
+  L.push('| step | median ms |', '|---|---:|');
+  L.push(`| read the character (rigFromGltf) | ${f1(p.rigMs)} |`, `| read the source (importBvh) | ${f1(p.importMs)} |`, `| retarget (TDCN, WASM, 1 thread) | ${f1(p.retargetMs)} |`, `| write the GLB (addAnimationToGltf) | ${f1(p.exportMs)} |`);
+  L.push(`| **total** | **${f1(median(w.ms))}** |`, '');
+  L.push(`Peak RSS ${f1(w.peakRssMB)} MB. Only this section: \`npm run bench -- --character-only --out docs/PERFORMANCE.md\`.`, '');
+  return L.join('\n');
+}
+
+/** Replace (or append before "## Command") the Character target section of a generated markdown file. */
+function spliceCharacterSection(md: string, section: string): string {
+  const start = md.indexOf('## Character target');
+  if (start >= 0) {
+    const next = md.indexOf('\n## ', start + 1);
+    return md.slice(0, start) + section + (next >= 0 ? md.slice(next + 1) : '');
+  }
+  const cmd = md.indexOf('## Command');
+  return cmd >= 0 ? md.slice(0, cmd) + section + '\n' + md.slice(cmd) : md + '\n' + section;
+}
+
+function characterPath(given: unknown): string | null {
+  if (typeof given === 'string') return resolve(given);
+  const first = avatarFiles()[0];
+  return first ? join(AVATAR_DIR, first) : null;
+}
+
 // ------------------------------------------------------------------------------------------------ driver
 
 interface Row { stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number; sessionMsMedian?: number; sessionFps?: number; runs: number }
@@ -193,6 +270,7 @@ async function main(argv: string[]): Promise<number> {
       worker: { type: 'string' }, frames: { type: 'string' }, 'thread-count': { type: 'string' }, dump: { type: 'string' },
       model: { type: 'string' }, sizes: { type: 'string' }, runs: { type: 'string' }, threads: { type: 'string' },
       window: { type: 'string' }, out: { type: 'string' }, json: { type: 'string' }, 'no-native': { type: 'boolean' },
+      character: { type: 'string' }, 'character-only': { type: 'boolean' },
       help: { type: 'boolean', short: 'h' },
     },
   });
@@ -200,17 +278,32 @@ async function main(argv: string[]): Promise<number> {
   const runs = Math.max(1, Number(values.runs ?? 5) || 5);
   const window = Math.max(1, Number(values.window ?? 512) || 512);
   if (values.worker) {
-    const res = await worker(values.worker as Stage, Number(values.frames), Number(values['thread-count'] ?? 1), runs, modelDir, window, values.dump as string | undefined);
+    const res = await worker(values.worker as Stage, Number(values.frames), Number(values['thread-count'] ?? 1), runs, modelDir, window, values.dump as string | undefined, values.character as string | undefined);
     process.stdout.write(JSON.stringify(res) + '\n');
     return 0;
   }
   if (values.help) {
-    process.stdout.write('usage: npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512] [--out docs/PERFORMANCE.md] [--json FILE] [--no-native]\n');
+    process.stdout.write('usage: npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512] [--out docs/PERFORMANCE.md] [--json FILE] [--no-native] [--character FILE] [--character-only]\n');
     return 0;
   }
+  const charFile = characterPath(values.character);
+  const runCharacter = (): WorkerResult | null => (charFile
+    ? runWorker(['character', '--character', charFile, '--runs', String(runs), '--model', modelDir, '--window', String(window)], 600_000)
+    : null);
   if (!existsSync(join(modelDir, 'model.json'))) {
     process.stderr.write(`bench: no model at ${modelDir} (give --model DIR; tests/fixtures/tiny-model is a small untrained one)\n`);
     return 1;
+  }
+  if (values['character-only']) {
+    const w = runCharacter();
+    const section = characterSection(w, runs);
+    process.stdout.write(section + '\n');
+    if (values.out) {
+      const path = values.out as string;
+      writeFileSync(path, spliceCharacterSection(existsSync(path) ? readFileSync(path, 'utf8') : '# Performance\n\n', section));
+      process.stderr.write(`bench: wrote the Character target section of ${path}\n`);
+    }
+    return 0;
   }
   const sizes = String(values.sizes ?? '1000,10000,100000').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
   const threadList = String(values.threads ?? '1,2').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
@@ -249,7 +342,9 @@ async function main(argv: string[]): Promise<number> {
       if (r.status === 0) native = JSON.parse(r.stdout);
       else log(`bench: scripts/bench_native.py failed (${r.error?.message ?? `exit ${r.status}`}): ${(r.stderr || '').trim().split('\n').slice(-3).join(' | ')}`);
     }
-    const report = { started, model: { dir: relative(REPO, modelDir) || modelDir, name: meta.name, steps: meta.training?.steps, note: meta.training?.note, width: meta.training?.config?.model?.width ?? meta.training?.config?.width }, machine: mach, window, runs, rows, native, command: `npm run bench -- ${argv.join(' ')}`.trim() };
+    const characterResult = runCharacter();
+    if (characterResult) log(`  character target: ${f1(median(characterResult.ms))} ms (${JSON.stringify(characterResult.parts)})`);
+    const report = { characterResult, started, model: { dir: relative(REPO, modelDir) || modelDir, name: meta.name, steps: meta.training?.steps, note: meta.training?.note, width: meta.training?.config?.model?.width ?? meta.training?.config?.width }, machine: mach, window, runs, rows, native, command: `npm run bench -- ${argv.join(' ')}`.trim() };
     const md = markdown(report);
     process.stdout.write(md + '\n');
     if (values.json) writeFileSync(values.json as string, JSON.stringify(report, null, 1) + '\n');
@@ -268,6 +363,7 @@ interface NativeEntry { frames: number; threads: number; msMedian?: number; maxA
 interface MatmulEntry { threads: number; n: number; gflopsBest: number; gflopsMedian: number }
 
 function markdown(rep: {
+  characterResult: WorkerResult | null;
   started: string; model: { dir: string; name: string; steps?: number; note?: string; width?: number }; machine: Record<string, string | number>;
   window: number; runs: number; rows: Row[]; native: Record<string, unknown> | null; command: string;
 }): string {
@@ -304,7 +400,8 @@ function markdown(rep: {
   }
   if (!nat) L.push('', 'Native onnxruntime was not run (--no-native, or scripts/bench_native.py failed).');
   L.push('', '"WASM session" is the windowed onnxruntime-web runs alone (the inference rows above also build the features and decode the output); native runs the same windows of the same normalised input with onnxruntime\'s CPUExecutionProvider (scripts/bench_native.py). GFLOP/s = FLOPs per output frame (windowed) x frames / time.', '');
-  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--model DIR` (default public/models/default), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default 512), `--out FILE` (this markdown), `--json FILE` (raw numbers), `--no-native`. The two CPU cores of this machine are shared; run it on a quiet machine.');
+  L.push(characterSection(rep.characterResult, rep.runs));
+  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--model DIR` (default public/models/default), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default 512), `--out FILE` (this markdown), `--json FILE` (raw numbers), `--no-native`, `--character FILE` (default: the first of ../shared/characters/valid), `--character-only`. The two CPU cores of this machine are shared; run it on a quiet machine.');
   return L.join('\n');
 }
 

@@ -9,10 +9,11 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  TARGET_PRESETS, copyRetarget, exportBvh, forwardKinematics, importBvh, lockFeet, presetRig, restPositions, scaleRig,
-  sourceFootContacts,
+  TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, forwardKinematics, gltfNodeTracks, importBvh, lockFeet,
+  presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
   type CanonicalRig, type ImportedClip, type MappingOverride, type Motion,
 } from '../src/index.js';
+import { CHARACTER_FILE, CharacterFigure, readCharacterFiles, type CharacterFiles } from './app/character.js';
 import { ErrorBanner, errorMessage } from './app/error-banner.js';
 import { bindFilePicker, installFileDrop } from './app/file-drop.js';
 import { InferenceStatus } from './app/inference-status.js';
@@ -27,7 +28,7 @@ import { NEUTRAL_PROPORTIONS, TargetPanel, isNeutral, type Proportions } from '.
 import { TrajectoryView, rootTrack, type Track } from './app/trajectory.js';
 import { bindTransport } from './app/transport.js';
 import { Viewer, type PosedClip } from './app/viewer.js';
-import { baseName, downloadText, slug } from './app/download.js';
+import { baseName, downloadBytes, downloadText, slug } from './app/download.js';
 
 const COLORS = { source: 0x5b9dff, retargeted: 0xff9248, ghost: 0xc38bff };
 const css = (hex: number): string => `#${hex.toString(16).padStart(6, '0')}`;
@@ -53,14 +54,15 @@ const PROVIDERS: Backend[] = params.get('backend') === 'wasm' ? ['wasm']
 interface SourceState { imported: ImportedClip; text: string; override: MappingOverride; posed: PosedClip }
 type TargetBase =
   | { kind: 'preset'; name: string; rig: CanonicalRig }
-  | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; imported: ImportedClip };
+  | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; imported: ImportedClip }
+  | { kind: 'character'; key: string; fileName: string; files: CharacterFiles; override: MappingOverride; rig: CanonicalRig; figure: CharacterFigure };
 interface Shown { motion: Motion; posed: PosedClip }
 /** A retarget's output; `locked` is its foot-locked version, made the first time "Lock feet" shows it. */
 interface Result extends Shown { backend?: Backend; ms?: number; locked?: Shown }
 
 let source: SourceState | null = null;
 let targetBase: TargetBase | null = null;
-const targetFiles = new Map<string, Extract<TargetBase, { kind: 'file' }>>();
+const targetFiles = new Map<string, Extract<TargetBase, { kind: 'file' | 'character' }>>();
 let proportions: Proportions = { ...NEUTRAL_PROPORTIONS };
 let targetRig: CanonicalRig | null = null;
 let copyResult: Result | null = null;
@@ -97,11 +99,12 @@ const targetPanel = new TargetPanel(
     values: Object.fromEntries(sliderKeys.map((k) => [k, $(`#value-${k}`)])) as Record<keyof Proportions, HTMLOutputElement>,
     reset: $('#proportions-reset'),
     info: $('#target-info'),
+    sliderNote: $('#slider-note'),
   },
   {
     onPreset: (name) => guard(`Could not use the preset ${name}`, () => setPresetTarget(name)),
     onFileTarget: (key) => { const t = targetFiles.get(key); if (t) { targetBase = t; retargetSoon(0); } },
-    onFile: (file) => void loadTargetFile(file),
+    onFiles: (files) => void loadTargetFiles(files),
     onProportions: (p) => { proportions = p; retargetSoon(120); },
   },
 );
@@ -119,6 +122,7 @@ installFileDrop({
   onFiles: (files, zone) => void loadFiles(files, zone),
 });
 $('#export-bvh').addEventListener('click', () => exportCurrent());
+$('#export-gltf').addEventListener('click', () => exportCharacter());
 $('#reframe').addEventListener('click', () => viewer?.reframe());
 const followBox = $<HTMLInputElement>('#follow');
 followBox.addEventListener('change', () => { if (viewer) viewer.follow = followBox.checked; });
@@ -133,6 +137,7 @@ function setState(): void {
   const state = failed ? 'error' : source && current ? 'ready' : 'loading';
   document.body.dataset.state = state;
   $<HTMLButtonElement>('#export-bvh').disabled = !current;
+  $<HTMLButtonElement>('#export-gltf').disabled = !current || targetBase?.kind !== 'character';
 }
 
 function fail(title: string, e: unknown): void {
@@ -198,13 +203,53 @@ function setTargetText(text: string, fileName: string, override: MappingOverride
 }
 
 async function loadFiles(files: File[], zone: 'source' | 'target'): Promise<void> {
+  // A character (with a .gltf's files) goes to the target wherever it is dropped.
+  const character = files.some((f) => CHARACTER_FILE.test(f.name));
   if (zone === 'source' && files.length >= 2) {
+    const bvh = files.filter((f) => /\.bvh$/i.test(f.name));
+    if (character) {
+      if (bvh.length) await loadSourceFile(bvh[0]);
+      await loadTargetFiles(files.filter((f) => !/\.bvh$/i.test(f.name)));
+      return;
+    }
     await loadSourceFile(files[0]);
-    await loadTargetFile(files[1]);
+    await loadTargetFiles([files[1]]);
     return;
   }
-  if (zone === 'target') await loadTargetFile(files[0]);
+  if (zone === 'target' || character) await loadTargetFiles(files);
   else await loadSourceFile(files[0]);
+}
+
+/** The target panel's current choice back in the select after a failed load (the previous target stays). */
+function reselectTarget(): void {
+  if (targetBase) targetPanel.select(targetBase.kind === 'preset' ? 'preset' : 'file', targetBase.kind === 'preset' ? targetBase.name : targetBase.key);
+}
+
+async function loadTargetFiles(files: File[]): Promise<void> {
+  if (!files.some((f) => CHARACTER_FILE.test(f.name))) return loadTargetFile(files[0]);
+  beginAction();
+  const name = files.find((f) => CHARACTER_FILE.test(f.name))!.name;
+  try {
+    const cf = (await readCharacterFiles(files))!;
+    await setCharacterTarget(cf, {});
+  } catch (e) {
+    fail(`Could not load ${name} as the target character`, e);
+    reselectTarget();
+  }
+}
+
+/** Read the character's rig (the library) and its scene (three.js); only then make it the target. */
+async function setCharacterTarget(files: CharacterFiles, override: MappingOverride, figure?: CharacterFigure): Promise<void> {
+  const rig = await rigFromGltf(files.bytes, { fileName: files.fileName, resources: files.resources, mappingOverride: override });
+  const fig = figure ?? await CharacterFigure.load(files);
+  const key = files.fileName;
+  const old = targetFiles.get(key);
+  if (old?.kind === 'character' && old.figure !== fig) old.figure.dispose();
+  const t = { kind: 'character' as const, key, fileName: files.fileName, files, override, rig, figure: fig };
+  targetFiles.set(key, t);
+  targetBase = t;
+  targetPanel.addFileTarget(key, files.fileName);
+  retargetNow();
 }
 
 async function loadSourceFile(file: File): Promise<void> {
@@ -222,7 +267,7 @@ async function loadTargetFile(file: File): Promise<void> {
     setTargetText(await file.text(), file.name);
   } catch (e) {
     fail(`Could not load ${file.name} as the target`, e);
-    if (targetBase) targetPanel.select(targetBase.kind, targetBase.kind === 'preset' ? targetBase.name : targetBase.key);
+    reselectTarget();
   }
 }
 
@@ -243,6 +288,15 @@ function overrideSource(canonical: string, fileJoint: string | null): void {
 }
 
 function overrideTarget(canonical: string, fileJoint: string | null): void {
+  if (targetBase?.kind === 'character') {
+    const { files, override, figure } = targetBase;
+    beginAction();
+    setCharacterTarget(files, { ...override, [canonical]: fileJoint }, figure).catch((e: unknown) => {
+      fail(`Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${files.fileName}`, e);
+      renderTargetMapping();
+    });
+    return;
+  }
   if (!targetBase || targetBase.kind !== 'file') return;
   const { text, fileName, override } = targetBase;
   beginAction();
@@ -266,8 +320,9 @@ function retargetSoon(ms: number): void {
 
 function currentTargetRig(): CanonicalRig {
   if (!targetBase) throw new Error('no target');
-  const base = targetBase.kind === 'preset' ? targetBase.rig : targetBase.imported.rig;
-  if (isNeutral(proportions)) return base;
+  const base = targetBase.kind === 'preset' ? targetBase.rig : targetBase.kind === 'character' ? targetBase.rig : targetBase.imported.rig;
+  // A character's mesh is bound to its own bones: the sliders do not apply (they are disabled, with a note).
+  if (isNeutral(proportions) || targetBase.kind === 'character') return base;
   return scaleRig(base, proportions, `${base.name} (scaled)`);
 }
 
@@ -276,6 +331,9 @@ function retargetNow(): void {
   if (!source || !targetBase) { setState(); return; }
   const gen = ++generation;
   targetRig = currentTargetRig();
+  const isCharacter = targetBase.kind === 'character';
+  targetPanel.setSlidersEnabled(!isCharacter,
+    'Proportion sliders are off for a character: its mesh is bound to its own bone lengths. Use them with a preset or a BVH target.');
   renderTargetMapping();
   renderTargetInfo();
   const copy = copyRetarget(source.imported.clip, targetRig.skeleton);
@@ -338,8 +396,12 @@ function refreshView(): void {
   const main = method === 'tdcn' ? tdcn : copyResult;
   const other = method === 'tdcn' ? copyResult : tdcn;
   if (viewer && source) {
+    viewer.setCharacter(targetBase?.kind === 'character' ? targetBase.figure : null);
     // While the network runs for a new target, the previous result stays on screen (same source).
-    if (main) viewer.setRetargeted(shown(main).posed);
+    if (main) {
+      viewer.setRetargeted(shown(main).posed);
+      if (targetBase?.kind === 'character') playOnCharacter(targetBase, shown(main).motion);
+    }
     viewer.setGhost(showBoth && other && main ? shown(other).posed : null);
     viewer.showFrame(playback.frame);
   }
@@ -365,6 +427,14 @@ function refreshView(): void {
   setState();
 }
 
+/** The node tracks last given to each character, so a refresh with the same motion does not rebuild them. */
+const playing = new WeakMap<CharacterFigure, Motion>();
+function playOnCharacter(t: Extract<TargetBase, { kind: 'character' }>, motion: Motion): void {
+  if (playing.get(t.figure) === motion) return;
+  t.figure.setMotion(gltfNodeTracks(motion, t.rig), motion.fps);
+  playing.set(t.figure, motion);
+}
+
 function renderSourceMapping(): void {
   if (!source) return;
   const { imported, override } = source;
@@ -380,6 +450,12 @@ function renderTargetMapping(): void {
     mappingTarget.render({
       title: `preset ${targetBase.name}`, report: targetBase.rig.report,
       fileJoints: targetBase.rig.fileSkeleton.names, overrides: {}, editable: false,
+    });
+  } else if (targetBase.kind === 'character') {
+    const { rig, override, fileName, files } = targetBase;
+    mappingTarget.render({
+      title: `${fileName}${files.convertedFrom ? ' (FBX, converted to glTF in the page)' : ''}`, report: rig.report,
+      fileJoints: rig.fileSkeleton.names, overrides: override, editable: true,
     });
   } else {
     const { imported, override } = targetBase;
@@ -398,7 +474,9 @@ function renderTargetInfo(): void {
   for (let j = 0; j < s.names.length; j++) { lo = Math.min(lo, positions[j * 3 + 1]); hi = Math.max(hi, positions[j * 3 + 1]); }
   const desc = targetBase.kind === 'preset'
     ? TARGET_PRESETS.find((p) => p.name === (targetBase as { name: string }).name)?.description ?? ''
-    : `from ${targetBase.fileName}`;
+    : targetBase.kind === 'character'
+      ? `character ${targetBase.fileName} · ${targetBase.rig.fileSkeleton.names.length} joints · ${targetBase.figure.meshCount} meshes`
+      : `from ${targetBase.fileName}`;
   targetPanel.setInfo(`${desc}${desc ? ' · ' : ''}rest height ${Math.round(hi - lo)} cm (feet to head joint)`);
 }
 
@@ -418,6 +496,21 @@ function exportCurrent(): void {
   }
 }
 
+/** The character with the retargeted motion (the method on screen) as one GLB. */
+function exportCharacter(): void {
+  const method = methods.state.method;
+  const result = method === 'tdcn' ? (tdcnGeneration === generation ? tdcnResult : null) : copyResult;
+  if (!source || !result || targetBase?.kind !== 'character') return;
+  const t = targetBase;
+  try {
+    const name = `${baseName(source.imported.fileName)}_${method}${lockBox.checked ? '_locked' : ''}`;
+    const glb = addAnimationToGltf(t.files.bytes, shown(result).motion, t.rig, { resources: t.files.resources, name, fileName: t.fileName });
+    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${method}${lockBox.checked ? '_locked' : ''}.glb`, glb, 'model/gltf-binary');
+  } catch (e) {
+    fail('Could not export the glTF', e);
+  }
+}
+
 // ------------------------------------------------------------------------------------------ test hooks
 
 export interface TestHooks {
@@ -429,6 +522,14 @@ export interface TestHooks {
   /** The source clip's file name and frame count. */
   source(): { fileName: string; frameCount: number } | null;
   renderer(): 'webgpu' | 'webgl2' | null;
+  /**
+   * The skinned character on screen (null for a preset or BVH target): its file, mesh count, the canonical
+   * joints it maps, and those joints' world positions (cm, displacement removed, `[n, 3]` flattened) at the
+   * shown frame, read from the three.js scene after the mixer posed it.
+   */
+  character(): { fileName: string; meshCount: number; frame: number; joints: number[]; positions: number[] } | null;
+  /** Hide or show the character's meshes (to see what they draw). */
+  setCharacterVisible(visible: boolean): void;
 }
 
 declare global { interface Window { __tdcn: TestHooks } }
@@ -447,6 +548,18 @@ window.__tdcn = {
   },
   source() { return source ? { fileName: source.imported.fileName, frameCount: source.imported.clip.frameCount } : null; },
   renderer() { return stageBackend; },
+  character() {
+    if (targetBase?.kind !== 'character') return null;
+    const { rig, figure, fileName } = targetBase;
+    const joints = rig.fileJoint.reduce<number[]>((a, fj, c) => (fj >= 0 ? [...a, c] : a), []);
+    return {
+      fileName, meshCount: figure.meshCount, frame: playback.frame, joints,
+      positions: figure.nodePositions(joints.map((c) => rig.character!.nodes[rig.fileJoint[c]])),
+    };
+  },
+  setCharacterVisible(visible) {
+    if (targetBase?.kind === 'character') targetBase.figure.object.visible = visible;
+  },
 };
 
 // -------------------------------------------------------------------------------------------- start-up

@@ -103,6 +103,66 @@ function joinBuffers(doc: GltfDocument, json: GltfJson, resources?: Record<strin
   return bin;
 }
 
+/** One node track of {@link gltfNodeTracks}: glTF's layout (rotations x, y, z, w; translations in the parent node's frame, scene units). */
+export interface GltfNodeTrack {
+  /** glTF node index. */
+  node: number;
+  path: 'rotation' | 'translation';
+  /** `[F, 4]` (x, y, z, w) or `[F, 3]`. */
+  values: Float32Array;
+}
+
+/**
+ * The node animation of a canonical motion on a character rig: key times `[F]` (s, one per frame) and a
+ * rotation track for every mapped joint and the skeleton root plus the root's translation, in the file's own
+ * node frames (the module notes give the formula). What {@link addAnimationToGltf} writes, and what a viewer
+ * plays on the loaded character.
+ * @throws GltfError when the rig is not a character rig or the motion is empty
+ */
+export function gltfNodeTracks(motion: Motion, rig: CanonicalRig): { times: Float32Array; tracks: GltfNodeTrack[] } {
+  const fail = (reason: string): never => { throw new GltfError(rig.name, reason); };
+  const ch = rig.character ?? fail('the rig was not read from a glTF character (use rigFromGltf)');
+  if (motion.frameCount < 1) fail('the motion has no frames');
+  if (!(motion.fps > 0)) fail(`the motion's fps must be positive, got ${motion.fps}`);
+  const file = canonicalToMotion(motion, rig); // rig-local rotations, root world position (cm)
+  const F = file.frameCount;
+  const fs = rig.fileSkeleton;
+  const J = fs.names.length;
+  const canonOf = new Int32Array(J).fill(-1);
+  rig.fileJoint.forEach((fj, c) => { if (fj >= 0) canonOf[fj] = c; });
+  const animated = Array.from({ length: J }, (_, j) => j).filter((j) => j === 0 || canonOf[j] >= 0);
+  const times = new Float32Array(F);
+  for (let f = 0; f < F; f++) times[f] = f / motion.fps;
+  const tracks: GltfNodeTrack[] = [];
+  const rootParentRot = mat4Rotation(ch.rootParentWorld);
+  const invParent = new Float64Array(4);
+  const tmp = new Float64Array(4);
+  const q = new Float64Array(4);
+  for (const j of animated) {
+    const p = fs.parents[j];
+    const wp = p >= 0 ? ch.restWorld.subarray(p * 4, p * 4 + 4) : rootParentRot;
+    invParent[0] = wp[0]; invParent[1] = -wp[1]; invParent[2] = -wp[2]; invParent[3] = -wp[3];
+    const out = new Float32Array(F * 4);
+    for (let f = 0; f < F; f++) {
+      qmulAt(tmp, 0, invParent, 0, file.rotations, (f * J + j) * 4);
+      qmulAt(q, 0, tmp, 0, ch.restWorld, j * 4);
+      // glTF stores (x, y, z, w); keep consecutive keys on one hemisphere so no interpolation goes the long way.
+      const prev = f > 0 ? out.subarray((f - 1) * 4, f * 4) : null;
+      const s = prev && prev[3] * q[0] + prev[0] * q[1] + prev[1] * q[2] + prev[2] * q[3] < 0 ? -1 : 1;
+      out[f * 4] = s * q[1]; out[f * 4 + 1] = s * q[2]; out[f * 4 + 2] = s * q[3]; out[f * 4 + 3] = s * q[0];
+    }
+    tracks.push({ node: ch.nodes[j], path: 'rotation', values: out });
+  }
+  const toParent = mat4InvertAffine(ch.rootParentWorld);
+  const root = new Float32Array(F * 3);
+  for (let f = 0; f < F; f++) {
+    const w = [0, 1, 2].map((k) => file.rootPositions[f * 3 + k] / GLTF_UNIT_CM);
+    root.set(mat4TransformPoint(toParent, w), f * 3);
+  }
+  tracks.push({ node: ch.nodes[0], path: 'translation', values: root });
+  return { times, tracks };
+}
+
 /**
  * Append a retargeted motion as one animation to the character `rig` was read from, and return a GLB.
  *
@@ -123,18 +183,12 @@ export function addAnimationToGltf(
   const json: GltfJson = structuredClone(doc.json);
   const nodes = json.nodes ?? [];
   const fs = rig.fileSkeleton;
-  const J = fs.names.length;
-  if (ch.nodes.length !== J || ch.nodes.some((n, j) => !nodes[n] || !fs.names[j].startsWith(nodes[n].name?.trim() || `node${n}`))) {
+  if (ch.nodes.length !== fs.names.length || ch.nodes.some((n, j) => !nodes[n] || !fs.names[j].startsWith(nodes[n].name?.trim() || `node${n}`))) {
     fail('the rig was read from another file (its joints are not this file\'s nodes)');
   }
   if (motion.frameCount < 1) fail('the motion has no frames');
-  if (!(motion.fps > 0)) fail(`the motion's fps must be positive, got ${motion.fps}`);
-  const file = canonicalToMotion(motion, rig); // rig-local rotations, root world position (cm)
-  const F = file.frameCount;
-
-  const canonOf = new Int32Array(J).fill(-1);
-  rig.fileJoint.forEach((fj, c) => { if (fj >= 0) canonOf[fj] = c; });
-  const animated = Array.from({ length: J }, (_, j) => j).filter((j) => j === 0 || canonOf[j] >= 0);
+  const { times, tracks } = gltfNodeTracks(motion, rig);
+  const F = times.length;
 
   const bin = joinBuffers(doc, json, options.resources);
   json.bufferViews = json.bufferViews ?? [];
@@ -149,35 +203,11 @@ export function addAnimationToGltf(
     json.accessors!.push(acc);
     return json.accessors!.length - 1;
   };
-
-  const times = new Float32Array(F);
-  for (let f = 0; f < F; f++) times[f] = f / motion.fps;
   const timeAccessor = addAccessor(times, 'SCALAR', true);
   const samplers: { input: number; output: number; interpolation: string }[] = [];
   const channels: { sampler: number; target: { node: number; path: string } }[] = [];
-  const track = (node: number, path: 'rotation' | 'translation', data: Float32Array) => {
-    samplers.push({ input: timeAccessor, output: addAccessor(data, path === 'rotation' ? 'VEC4' : 'VEC3'), interpolation: 'LINEAR' });
-    channels.push({ sampler: samplers.length - 1, target: { node, path } });
-  };
-
-  const rootParentRot = mat4Rotation(ch.rootParentWorld);
-  const invParent = new Float64Array(4);
-  const tmp = new Float64Array(4);
-  const q = new Float64Array(4);
-  for (const j of animated) {
-    const p = fs.parents[j];
-    const wp = p >= 0 ? ch.restWorld.subarray(p * 4, p * 4 + 4) : rootParentRot;
-    invParent[0] = wp[0]; invParent[1] = -wp[1]; invParent[2] = -wp[2]; invParent[3] = -wp[3];
-    const out = new Float32Array(F * 4);
-    for (let f = 0; f < F; f++) {
-      qmulAt(tmp, 0, invParent, 0, file.rotations, (f * J + j) * 4);
-      qmulAt(q, 0, tmp, 0, ch.restWorld, j * 4);
-      // glTF stores (x, y, z, w); keep consecutive keys on one hemisphere so no interpolation goes the long way.
-      const prev = f > 0 ? out.subarray((f - 1) * 4, f * 4) : null;
-      const s = prev && prev[3] * q[0] + prev[0] * q[1] + prev[1] * q[2] + prev[2] * q[3] < 0 ? -1 : 1;
-      out[f * 4] = s * q[1]; out[f * 4 + 1] = s * q[2]; out[f * 4 + 2] = s * q[3]; out[f * 4 + 3] = s * q[0];
-    }
-    const node = nodes[ch.nodes[j]];
+  for (const t of tracks) {
+    const node = nodes[t.node];
     if (node.matrix) {
       // Animated nodes must use TRS (glTF 2.0, 3.7.2): split the matrix, which is the rest transform.
       const m = Float64Array.from(node.matrix as number[]);
@@ -187,16 +217,9 @@ export function addAnimationToGltf(
       node.scale = mat4Scale(m);
       delete node.matrix;
     }
-    track(ch.nodes[j], 'rotation', out);
+    samplers.push({ input: timeAccessor, output: addAccessor(t.values, t.path === 'rotation' ? 'VEC4' : 'VEC3'), interpolation: 'LINEAR' });
+    channels.push({ sampler: samplers.length - 1, target: { node: t.node, path: t.path } });
   }
-  const toParent = mat4InvertAffine(ch.rootParentWorld);
-  const root = new Float32Array(F * 3);
-  for (let f = 0; f < F; f++) {
-    const w = [0, 1, 2].map((k) => file.rootPositions[f * 3 + k] / GLTF_UNIT_CM);
-    root.set(mat4TransformPoint(toParent, w), f * 3);
-  }
-  track(ch.nodes[0], 'translation', root);
-
   json.animations = [...(json.animations ?? []), { name: options.name ?? 'retargeted', channels, samplers }];
   json.buffers![0].byteLength = bin.length;
   return writeGlb(json, bin.bytes());

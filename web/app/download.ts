@@ -1,5 +1,5 @@
 /**
- * Save text as a file through a temporary object URL and an `<a download>` click (nothing leaves the
+ * Save text or bytes as a file through a temporary object URL and an `<a download>` click (nothing leaves the
  * machine).
  *
  * ```ts
@@ -7,7 +7,16 @@
  * ```
  */
 export function downloadText(fileName: string, text: string, type = 'text/plain'): void {
-  const url = URL.createObjectURL(new Blob([text], { type }));
+  downloadBlob(fileName, new Blob([text], { type }));
+}
+
+/** Save bytes as a file (a GLB). */
+export function downloadBytes(fileName: string, bytes: Uint8Array, type = 'application/octet-stream'): void {
+  downloadBlob(fileName, new Blob([bytes as BlobPart], { type }));
+}
+
+function downloadBlob(fileName: string, blob: Blob): void {
+  const url = URL.createObjectURL(blob);
   const a = document.createElement('a');
   a.href = url;
   a.download = fileName;

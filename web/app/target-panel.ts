@@ -1,11 +1,13 @@
 /**
- * The target panel: a preset list (plus any target BVH the user dropped or picked), a file input for a
- * target BVH, and proportion sliders (overall height, leg, arm, torso, as factors of the chosen target).
+ * The target panel: a preset list (plus any target BVH or character the user dropped or picked), a file
+ * input for a target BVH or character (several files for a .gltf with its buffers and textures), and
+ * proportion sliders (overall height, leg, arm, torso, as factors of the chosen target), which are disabled
+ * with a note for a character target (its mesh is bound to its own bones).
  * It only reports what the user did; the page decides what to load.
  *
  * ```ts
  * const panel = new TargetPanel(elements, {
- *   onPreset: (name) => ..., onFile: (file) => ..., onProportions: (p) => ...,
+ *   onPreset: (name) => ..., onFiles: (files) => ..., onProportions: (p) => ...,
  * });
  * panel.setPresets(TARGET_PRESETS);
  * ```
@@ -21,12 +23,14 @@ export interface TargetPanelElements {
   values: Record<keyof Proportions, HTMLOutputElement>;
   reset: HTMLButtonElement;
   info: HTMLElement;
+  /** Shown while the sliders are disabled, saying why. */
+  sliderNote: HTMLElement;
 }
 
 export interface TargetPanelEvents {
   onPreset(name: string): void;
   onFileTarget(key: string): void;
-  onFile(file: File): void;
+  onFiles(files: File[]): void;
   /** Called on every slider movement (debounce on the receiving side). */
   onProportions(p: Proportions): void;
 }
@@ -41,9 +45,9 @@ export class TargetPanel {
       else events.onPreset(v);
     });
     el.input.addEventListener('change', () => {
-      const f = el.input.files?.[0];
+      const files = el.input.files ? Array.from(el.input.files) : [];
       el.input.value = '';
-      if (f) events.onFile(f);
+      if (files.length) events.onFiles(files);
     });
     for (const key of Object.keys(el.sliders) as (keyof Proportions)[]) {
       el.sliders[key].addEventListener('input', () => { this.renderValues(); events.onProportions(this.proportions); });
@@ -106,6 +110,14 @@ export class TargetPanel {
   }
 
   setInfo(text: string): void { this.el.info.textContent = text; }
+
+  /** Enable the proportion sliders, or disable them (and the reset) showing `note`. */
+  setSlidersEnabled(enabled: boolean, note = ''): void {
+    for (const s of Object.values(this.el.sliders)) s.disabled = !enabled;
+    this.el.reset.disabled = !enabled;
+    this.el.sliderNote.textContent = enabled ? '' : note;
+    this.el.sliderNote.hidden = enabled;
+  }
 
   private renderValues(): void {
     const p = this.proportions;

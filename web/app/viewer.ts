@@ -2,7 +2,8 @@
  * The characters on the stage: the source on the left, the retargeted character on the right, and an
  * optional ghost (the other method) on top of the retargeted one. Every clip is shown relative to the
  * source's first-frame root (x, z); the two sides are `spacing` cm apart. With `follow`, the orbit
- * camera and the key light's shadow camera track the characters.
+ * camera and the key light's shadow camera track the characters. With a skinned character set
+ * (`setCharacter`), it takes the retargeted mannequin's place and plays the same frames.
  *
  * ```ts
  * const viewer = new Viewer(stage, { source: 0x5b9dff, retargeted: 0xff9248, ghost: 0xc38bff });
@@ -13,6 +14,7 @@
  */
 import * as THREE from 'three/webgpu';
 import { Mannequin, type MannequinSkeleton } from './mannequin.js';
+import type { CharacterFigure } from './character.js';
 import type { Stage } from './scene.js';
 
 export interface PosedClip {
@@ -43,6 +45,7 @@ export class Viewer {
   private frame = 0;
   private framed = false;
   private readonly focusPoint = new THREE.Vector3();
+  private character: CharacterFigure | null = null;
 
   constructor(private readonly stage: Stage, private readonly options: ViewerOptions) {}
 
@@ -55,16 +58,26 @@ export class Viewer {
   setRetargeted(clip: PosedClip | null): void { this.set('retargeted', clip); this.layout(); }
   setGhost(clip: PosedClip | null): void { this.set('ghost', clip); }
 
+  /** Draw this skinned character instead of the retargeted mannequin (null: back to the mannequin). */
+  setCharacter(figure: CharacterFigure | null): void {
+    if (figure === this.character) return;
+    this.character?.object.removeFromParent();
+    this.character = figure;
+    if (figure) this.stage.world.add(figure.object);
+    this.set('retargeted', this.clips.retargeted);
+  }
+
   showFrame(frame: number): void {
     this.frame = frame;
     const off = new THREE.Vector3();
     for (const slot of ['source', 'retargeted', 'ghost'] as Slot[]) {
       const clip = this.clips[slot], fig = this.figures[slot];
-      if (!clip || !fig) continue;
+      if (!clip) continue;
       const f = Math.min(frame, clip.frameCount - 1);
       const side = slot === 'source' ? -1 : 1;
       off.set(side * this.spacing / 2 - this.origin[0], 0, -this.origin[1]);
-      fig.pose(clip.positions, f, off);
+      if (slot === 'retargeted' && this.character) this.character.showFrame(f, off);
+      else fig?.pose(clip.positions, f, off);
     }
     this.updateFocus(!this.framed);
   }
@@ -108,7 +121,7 @@ export class Viewer {
 
   private set(slot: Slot, clip: PosedClip | null): void {
     this.clips[slot] = clip;
-    if (!clip) {
+    if (!clip || (slot === 'retargeted' && this.character)) {
       this.figures[slot]?.dispose();
       this.figures[slot] = null;
       this.skeletons[slot] = null;

@@ -1,0 +1,176 @@
+/**
+ * A skinned character as the target, in the page, run twice like page.test.ts (WebGPU on SwiftShader, and
+ * no WebGPU flag: WASM inference, WebGL2 renderer): drop the character on the target panel, the page gets
+ * ready, the mesh is drawn (pixels that change when it is hidden), the skinned joints posed by three.js's
+ * AnimationMixer sit where the library's FK puts them (0.01 cm), *Export glTF* downloads a GLB with one
+ * animation of the source's length, a VRM maps by its bone map, and broken or skinless files leave the
+ * previous target in place. The character is one of ../shared/characters/valid when present, else a
+ * humanoid made with three.js (tests/helpers/characters.ts).
+ */
+import { existsSync, readFileSync } from 'node:fs';
+import path from 'node:path';
+import type { Browser, Page } from 'playwright-core';
+import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import { readGltf } from '../../src/index.js';
+import { avatarFiles, loadGlb, makeHumanoidGlb, readAvatar } from '../helpers/characters.js';
+import {
+  ROOT, RESULTS, bannerText, chromiumMissing, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
+} from './harness.js';
+
+const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
+const FIXTURE = path.join(ROOT, 'tests/fixtures/tiny-model');
+const WINDOW = 64;
+const SAMPLE_FRAMES = 600;
+
+const runs = [
+  { name: 'webgpu', webgpu: true },
+  { name: 'wasm', webgpu: false },
+] as const;
+
+/** Drop files (name, bytes) on an element, as a user's drag and drop does. */
+async function drop(page: Page, selector: string, files: { name: string; bytes: Uint8Array }[]): Promise<void> {
+  await page.evaluate(({ selector, files }) => {
+    const dt = new DataTransfer();
+    for (const f of files) {
+      const bin = atob(f.b64);
+      const u = new Uint8Array(bin.length);
+      for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
+      dt.items.add(new File([u], f.name));
+    }
+    const target = document.querySelector(selector)!;
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      target.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, { selector, files: files.map((f) => ({ name: f.name, b64: Buffer.from(f.bytes).toString('base64') })) });
+}
+
+/** Pixels of the 3D view that differ by more than 40 (sum of RGB) between two screenshots. */
+async function changedPixels(page: Page, a: Buffer, b: Buffer): Promise<number> {
+  return page.evaluate(async ([x, y]) => {
+    const read = async (b64: string) => {
+      const img = new Image();
+      img.src = `data:image/png;base64,${b64}`;
+      await img.decode();
+      const c = document.createElement('canvas');
+      c.width = img.width; c.height = img.height;
+      const g = c.getContext('2d')!;
+      g.drawImage(img, 0, 0);
+      return g.getImageData(0, 0, c.width, c.height).data;
+    };
+    const p = await read(x), q = await read(y);
+    let n = 0;
+    for (let i = 0; i < p.length; i += 4) if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 40) n++;
+    return n;
+  }, [a.toString('base64'), b.toString('base64')]);
+}
+
+let server: Server;
+beforeAll(async () => { if (!chromiumMissing) server = await startDevServer(); }, 120_000);
+afterAll(async () => { await server?.stop(); });
+
+describe.skipIf(chromiumMissing).each(runs)('character target ($name)', (run) => {
+  let browser: Browser;
+  let rec: PageRecord;
+  const avatar = avatarFiles()[0];
+  let character: { name: string; bytes: Uint8Array };
+  const url = () => `${server.origin}/?window=${WINDOW}` + (TRAINED ? '' : '&model=e2e-model/');
+  const waitReady = async (timeout = 240_000) => {
+    const s = await settledState(rec.page, timeout);
+    expect(s, await bannerText(rec.page)).toBe('ready');
+  };
+  const hook = () => rec.page.evaluate(() => window.__tdcn.character());
+
+  beforeAll(async () => {
+    character = avatar ? { name: avatar, bytes: readAvatar(avatar) } : { name: 'made.glb', bytes: await makeHumanoidGlb({ prefix: 'mixamorig:' }) };
+    browser = await launch(run.webgpu);
+    rec = await openPage(browser, server.origin, TRAINED ? {} : { '/e2e-model/': FIXTURE });
+    await rec.page.goto(url());
+    await waitReady();
+  }, 300_000);
+  afterAll(async () => { await browser?.close(); });
+
+  it('takes a character dropped on the target panel, draws its mesh, and poses it as the library computes', async () => {
+    await drop(rec.page, '#target-panel h2', [character]);
+    await rec.page.waitForFunction((n) => window.__tdcn.character()?.fileName === n && window.__tdcn.lastResult()?.target === n, character.name, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    const info = (await hook())!;
+    expect(info.meshCount).toBeGreaterThan(0);
+    expect(info.joints.length).toBe(22);
+    expect(await rec.page.locator('#mapping-target select').count()).toBe(22);
+    expect(await rec.page.locator('#slider-leg').isDisabled()).toBe(true);
+    expect(await rec.page.locator('#slider-note').textContent()).toMatch(/off for a character/);
+
+    // Pause, then read the skinned character's joints and the library's FK of the same frame together.
+    await rec.page.click('#play');
+    await rec.page.waitForTimeout(200);
+    const both = await rec.page.evaluate(() => ({ c: window.__tdcn.character()!, r: window.__tdcn.lastResult()! }));
+    let worst = 0;
+    both.c.joints.forEach((j, k) => {
+      for (let a = 0; a < 3; a++) worst = Math.max(worst, Math.abs(both.c.positions[k * 3 + a] - both.r.positions[(both.c.frame * 22 + j) * 3 + a]));
+    });
+    expect(worst).toBeLessThan(0.01);
+
+    // The mesh is drawn: hiding it changes many pixels of the view.
+    const style = await rec.page.addStyleTag({ content: '.legend, .topview, .view-tools { visibility: hidden !important; }' });
+    await rec.page.waitForTimeout(300);
+    const shown = await rec.page.locator('#view').screenshot({ path: path.join(RESULTS, `character-${run.name}.png`) });
+    await rec.page.evaluate(() => window.__tdcn.setCharacterVisible(false));
+    await rec.page.waitForTimeout(300);
+    const hidden = await rec.page.locator('#view').screenshot();
+    await rec.page.evaluate(() => window.__tdcn.setCharacterVisible(true));
+    await style.evaluate((el) => (el as HTMLElement).remove());
+    const changed = await changedPixels(rec.page, shown, hidden);
+    expect(changed).toBeGreaterThan(1500);
+    await rec.page.screenshot({ path: path.join(RESULTS, `character-page-${run.name}.png`) });
+    await rec.page.click('#play');
+    expect(rec.errors).toEqual([]);
+  }, 300_000);
+
+  it('exports the character with one animation of the source length as a GLB that three.js loads without warnings', async () => {
+    const [download] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-gltf')]);
+    expect(download.suggestedFilename()).toMatch(/\.glb$/);
+    const bytes = new Uint8Array(readFileSync(await download.path()));
+    const doc = readGltf(bytes);
+    const original = readGltf(character.bytes);
+    expect(doc.json.animations).toHaveLength((original.json.animations?.length ?? 0) + 1);
+    const anim = doc.json.animations![doc.json.animations!.length - 1];
+    expect(doc.json.accessors![anim.samplers[0].input].count).toBe(SAMPLE_FRAMES);
+    expect(doc.json.meshes).toEqual(original.json.meshes);
+    expect(doc.json.materials).toEqual(original.json.materials);
+    expect(doc.json.extensionsUsed).toEqual(original.json.extensionsUsed);
+    const { warnings } = await loadGlb(bytes);
+    expect(warnings).toEqual([]);
+    // Export BVH still works on the character's skeleton.
+    const [bvh] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-bvh')]);
+    expect(readFileSync(await bvh.path(), 'utf8')).toMatch(/^HIERARCHY\nROOT Hips/);
+  }, 120_000);
+
+  it('a broken or skinless file shows an error naming it and keeps the previous target', async () => {
+    const before = await rec.page.evaluate(() => window.__tdcn.lastResult()!.target);
+    const doc = readGltf(await makeHumanoidGlb({}));
+    const rock = structuredClone(doc.json);
+    delete rock.skins;
+    rock.nodes!.forEach((n) => delete n.skin);
+    const { writeGlb } = await import('../../src/index.js');
+    for (const [name, bytes, message] of [
+      ['broken.glb', new Uint8Array([0x67, 0x6c, 0x54, 0x46, 2, 0, 0, 0, 0xff, 0xff, 0, 0]), /broken\.glb: truncated GLB/],
+      ['rock.glb', writeGlb(rock, doc.buffers[0]), /rock\.glb: has no skin/],
+    ] as const) {
+      await rec.page.setInputFiles('#target-input', { name, mimeType: 'model/gltf-binary', buffer: Buffer.from(bytes) });
+      await rec.page.waitForFunction((n) => document.body.dataset.state === 'error' && !!document.querySelector('#error-banner')?.textContent?.includes(n), name, { timeout: 20_000 });
+      expect(await bannerText(rec.page)).toMatch(message);
+      expect(await rec.page.evaluate(() => window.__tdcn.character()?.fileName)).toBe(character.name);
+      expect(await rec.page.evaluate(() => window.__tdcn.lastResult()!.target)).toBe(before);
+      expect(await rec.page.locator('#target-preset').inputValue()).toBe(`file:${character.name}`);
+    }
+  }, 120_000);
+
+  it('maps a VRM by its humanoid bone map', async () => {
+    await drop(rec.page, '#target-panel h2', [{ name: 'made.vrm', bytes: await makeHumanoidGlb({ naming: 'vrm', vrm: 1, aPose: true }) }]);
+    await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'made.vrm', null, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect(await rec.page.locator('#mapping-target select[data-canonical="LeftForeArm"]').inputValue()).toBe('J_Bip_L_LowerArm');
+    expect((await hook())!.joints.length).toBe(22);
+    expect(rec.foreign).toEqual([]);
+  }, 300_000);
+});
