@@ -198,7 +198,7 @@ function characterSection(w: WorkerResult | null, runs: number): string {
   L.push('| step | median ms |', '|---|---:|');
   L.push(`| read the character (rigFromGltf) | ${f1(p.rigMs)} |`, `| read the source (importBvh) | ${f1(p.importMs)} |`, `| retarget (TDCN, WASM, 1 thread) | ${f1(p.retargetMs)} |`, `| write the GLB (addAnimationToGltf) | ${f1(p.exportMs)} |`);
   L.push(`| **total** | **${f1(median(w.ms))}** |`, '');
-  L.push(`Peak RSS ${f1(w.peakRssMB)} MB. Only this section: \`npm run bench -- --character-only --out docs/PERFORMANCE.md\`.`, '');
+  L.push(`Peak RSS ${f1(w.peakRssMB)} MB; load average ${os.loadavg().map((x) => x.toFixed(2)).join(' ')} when it ended (the 2 cores are shared). Only this section: \`npm run bench -- --character-only --out docs/PERFORMANCE.md\`.`, '');
   return L.join('\n');
 }
 
