@@ -19,7 +19,8 @@
  * source x 0.5, 0.8, 1.25, 1.5), cycle error A -> B -> A, smoothness; per clip, per target and averaged. A
  * markdown table goes to stdout, the JSON report (schema in README.md, "Evaluation") to --out. A file that
  * cannot be read or mapped is listed under `skipped` with the reason and the run goes on; so is a (clip,
- * target, method) a method fails on. Targets with the source's own skeleton are left out, and targets with
+ * target, method) a method fails on, including a three.js run that prints a warning or whose output stands still
+ * while the source moves (scripts/peers/three-retarget.ts). Targets with the source's own skeleton are left out, and targets with
  * the same skeleton as an earlier one are merged (`targets[].aliases`).
  */
 import { spawnSync } from 'node:child_process';

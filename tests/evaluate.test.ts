@@ -20,6 +20,7 @@ import {
 import { runEvaluate, type EvaluateReport } from '../scripts/evaluate.js';
 import { loadThreeSource, threeRetarget } from '../scripts/peers/three-retarget.js';
 import { readData } from './helpers/data.js';
+import { humanoid, RIG_FAMILIES, rigBvh } from './helpers/rigs.js';
 
 const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const TINY = join(REPO, 'tests', 'fixtures', 'tiny-model');
@@ -208,5 +209,71 @@ describe('npm run evaluate (command line)', () => {
     const bad = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'scripts', 'evaluate.ts'), '--methods', 'nope', '--sources', dir], { encoding: 'utf8', cwd: REPO });
     expect(bad.status).toBe(2);
     expect(bad.stderr).toMatch(/unknown method/);
+  });
+});
+
+describe('the three.js peer is honest (issue 9, section 5)', () => {
+  /** A moving synthetic clip of one naming family (tests/helpers/rigs.ts). */
+  const familyClip = (i: number, frames = 40) => rigBvh(humanoid(RIG_FAMILIES[i].rig, RIG_FAMILIES[i].side), frames,
+    (f, c) => (c < 3 ? (c === 1 ? 90 : 0) + f : 30 * Math.sin(f / 5 + c)));
+  const threeOf = (text: string) => {
+    const imp = importBvh(text, { fileName: 'x.bvh' });
+    return { imp, src: loadThreeSource(text, imp.rig, imp.scale, [imp.clip.rootPositions[0], imp.clip.rootPositions[1], imp.clip.rootPositions[2]]) };
+  };
+
+  it('maps names three.js cannot bind (mixamorig:, spaces, dots): no warning, and onto its own rig it is the source', () => {
+    for (const i of RIG_FAMILIES.keys()) {
+      const text = familyClip(i);
+      const { imp, src } = threeOf(text);
+      const warn = console.warn;
+      let warnings = 0;
+      console.warn = () => { warnings++; };
+      try {
+        const own = threeRetarget(src, imp.rig);
+        const want = canonicalPositions(imp.clip);
+        let worst = 0;
+        for (let k = 0; k < want.length; k++) worst = Math.max(worst, Math.abs(own.positions[k] - want[k]));
+        expect(worst, RIG_FAMILIES[i].name).toBeLessThan(1e-3);
+        expect(own.mappedJoints.length, RIG_FAMILIES[i].name).toBeGreaterThanOrEqual(17);
+        threeRetarget(src, presetRig('child'), { restAlign: true });
+      } finally {
+        console.warn = warn;
+      }
+      expect(warnings, RIG_FAMILIES[i].name).toBe(0);
+    }
+  });
+
+  it('a run during which three.js warns, or whose output stands still, throws with the reason', () => {
+    const { src } = threeOf(familyClip(0));
+    const tracks = src.clip.tracks;
+    // One track for a bone three cannot find: the run warns.
+    src.clip.tracks = [...tracks, tracks[3].clone()];
+    src.clip.tracks.at(-1)!.name = 'NoSuchBone.quaternion';
+    expect(() => threeRetarget(src, presetRig('child'))).toThrow(/three\.js printed \d+ warnings? \(first: .*No target node found/);
+    // Every track on a missing bone: nothing moves either (the source does).
+    src.clip.tracks = tracks.map((t, k) => { const c = t.clone(); c.name = `Missing${k}.${t.name.split('.').at(-1)}`; return c; });
+    expect(() => threeRetarget(src, presetRig('child'))).toThrow(/does not move \(the source does\)/);
+  });
+
+  it('npm run evaluate: three.js runs on a mixamorig: clip count; a clip three.js warns on goes to skipped with the reason', async () => {
+    const d = mkdtempSync(join(tmpdir(), 'tdcn-eval-three-'));
+    try {
+      writeFileSync(join(d, 'mixamo.bvh'), familyClip(0, 60));
+      // Lower-case channel names: the library reads them, three.js' BVHLoader warns "Invalid channel type".
+      writeFileSync(join(d, 'lowercase.bvh'), familyClip(3, 60).replace(/Zrotation Xrotation Yrotation/g, 'zrotation xrotation yrotation'));
+      const rep = await runEvaluate({ sources: d, targets: ['child'], methods: ['copy', 'three', 'three-aligned'], cycle: false, uniform: false, log: () => {} });
+      const threeRows = rep.clips.filter((r) => r.method === 'three');
+      expect(threeRows.map((r) => r.file)).toEqual(['mixamo.bvh']);
+      // It moves: with the rest-pose correction it is the copy (a still output would be far from it).
+      const aligned = rep.clips.find((r) => r.method === 'three-aligned' && r.file === 'mixamo.bvh')!;
+      expect(aligned.mse_h_long).toBeLessThan(1e-3);
+      const skipped = rep.skipped.filter((s) => s.method === 'three' || s.method === 'three-aligned');
+      expect(skipped).toHaveLength(2);
+      expect(skipped[0]).toMatchObject({ file: 'lowercase.bvh', target: 'preset:child' });
+      expect(skipped[0].reason).toMatch(/BVHLoader.*Invalid channel type/);
+      expect(rep.methods.three.pairs).toBe(1);
+    } finally {
+      rmSync(d, { recursive: true, force: true });
+    }
   });
 });

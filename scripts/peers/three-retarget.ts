@@ -23,6 +23,15 @@
  * by the library's canonicalisation of the sampled local rotations (docs/ARCHITECTURE.md), so the result is
  * compared in the canonical 22-joint order like every other method.
  *
+ * Names: three.js binds animation tracks by node name and cannot bind names holding `[ ] : . /` or spaces
+ * (`mixamorig:Hips`, Rigify's `thigh.L`, `Bip01 L Thigh`): every "No target node found" leaves a joint still. So
+ * both skeletons' bones get `PropertyBinding.sanitizeNodeName` names (made unique), the source clip's tracks are
+ * renamed with them, and the `names` map is built from the library's mapping through those names.
+ *
+ * Honest results: a run during which three.js prints any warning or error, or whose output does not move while
+ * the source does, throws with the reason (scripts/evaluate.ts lists it under `skipped`), so it never counts
+ * as a result.
+ *
  * three.js stays out of src/: this file is only used by scripts/evaluate.ts and the tests.
  */
 import * as THREE from 'three';
@@ -30,7 +39,7 @@ import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
 import * as SkeletonUtils from 'three/addons/utils/SkeletonUtils.js';
 import { CANONICAL_JOINTS } from '../../src/skeleton/canonical.js';
 import { motionToCanonical } from '../../src/skeleton/canonicalise.js';
-import { hipHeight } from '../../src/skeleton/height.js';
+import { height, hipHeight } from '../../src/skeleton/height.js';
 import { forwardKinematics } from '../../src/math/fk.js';
 import type { CanonicalRig, Motion } from '../../src/skeleton/types.js';
 
@@ -48,6 +57,10 @@ export interface ThreeSource {
   scale: number;
   /** The source's root (hips) world position at frame 0 in cm, as the library reads the file. */
   firstRoot: [number, number, number];
+  /** File joint name -> the name of its bone in `skeleton` (bindable by three.js). */
+  boneName: Map<string, string>;
+  /** Whether any track of the source clip changes over time. */
+  moves: boolean;
 }
 
 export interface ThreeOptions {
@@ -67,23 +80,64 @@ export interface ThreeResult {
   ms: number;
 }
 
-/** Read a source BVH with three.js' BVHLoader. Throws when three cannot read it. */
-export function loadThreeSource(text: string, rig: CanonicalRig, scale: number, firstRoot: [number, number, number]): ThreeSource {
+/** Run `fn` with console.warn/error collected (three.js reports binding problems there); returns both. */
+function collectingWarnings<T>(fn: () => T): { value: T; problems: string[] } {
   const warn = console.warn, error = console.error;
   const problems: string[] = [];
   console.warn = (...a: unknown[]) => problems.push(a.map(String).join(' '));
   console.error = (...a: unknown[]) => problems.push(a.map(String).join(' '));
-  let result: { skeleton: THREE.Skeleton; clip: THREE.AnimationClip };
   try {
-    result = new BVHLoader().parse(text);
+    return { value: fn(), problems };
   } finally {
     console.warn = warn; console.error = error;
   }
+}
+
+/** three.js-bindable, unique node names for `names` (same order). */
+export function threeNodeNames(names: readonly string[]): string[] {
+  const used = new Set<string>();
+  return names.map((n, j) => {
+    let s = THREE.PropertyBinding.sanitizeNodeName(n) || `joint${j}`;
+    if (used.has(s)) s = `${s}_${j}`;
+    used.add(s);
+    return s;
+  });
+}
+
+/** Whether any value of any track changes across its keyframes. */
+function clipMoves(clip: THREE.AnimationClip): boolean {
+  for (const t of clip.tracks) {
+    const n = t.getValueSize();
+    for (let i = n; i < t.values.length; i++) if (Math.abs(t.values[i] - t.values[i % n]) > 1e-9) return true;
+  }
+  return false;
+}
+
+/** Read a source BVH with three.js' BVHLoader. Throws when three cannot read it (or warns while reading). */
+export function loadThreeSource(text: string, rig: CanonicalRig, scale: number, firstRoot: [number, number, number]): ThreeSource {
+  const { value: result, problems } = collectingWarnings(() => new BVHLoader().parse(text));
   if (problems.length) throw new Error(`three.js BVHLoader: ${problems[0]}`);
   const times = result.clip.tracks.reduce((n, t) => Math.max(n, t.times.length), 0);
   if (times < 2) throw new Error('three.js retargetClip needs at least 2 frames');
   const frameTime = result.clip.duration / (times - 1);
-  return { skeleton: result.skeleton, clip: result.clip, frames: times, frameTime, rig, scale, firstRoot };
+  // Rename the bones (and their tracks) to names three.js can bind, from the library's names of the same joints:
+  // BVHLoader lists the joints in file order (with End Sites between them) but cuts names at their first space
+  // (every `Bip01 ...` joint is `Bip01`), and each joint's two tracks follow it in the same order.
+  const joints = result.skeleton.bones.filter((b) => b.name !== 'ENDSITE');
+  const fileNames = rig.fileSkeleton.names;
+  if (joints.length !== fileNames.length) throw new Error(`three.js BVHLoader read ${joints.length} joints, the library ${fileNames.length}`);
+  const renamed = threeNodeNames(fileNames);
+  const boneName = new Map(fileNames.map((n, j) => [n, renamed[j]]));
+  const tracksPerJoint = result.clip.tracks.length / joints.length;
+  if (tracksPerJoint !== 2) throw new Error(`three.js BVHLoader made ${result.clip.tracks.length} tracks for ${joints.length} joints`);
+  joints.forEach((b, j) => {
+    b.name = renamed[j];
+    for (const t of result.clip.tracks.slice(2 * j, 2 * j + 2)) t.name = renamed[j] + t.name.slice(t.name.lastIndexOf('.'));
+  });
+  return {
+    skeleton: result.skeleton, clip: result.clip, frames: times, frameTime, rig, scale, firstRoot, boneName,
+    moves: clipMoves(result.clip),
+  };
 }
 
 /** World position (file units) of the source hips at frame 0 as three.js plays the clip. */
@@ -106,9 +160,10 @@ function sourceHipAtStart(source: ThreeSource, hip: string): THREE.Vector3 {
 /** A three.js skeleton of a rig's file joints (cm), held by an Object3D with `.skeleton` (like a SkinnedMesh). */
 function targetHolder(rig: CanonicalRig): { holder: THREE.Object3D & { skeleton: THREE.Skeleton }; bones: THREE.Bone[] } {
   const fs = rig.fileSkeleton;
-  const bones = fs.names.map((n) => {
+  const names = threeNodeNames(fs.names);
+  const bones = fs.names.map((_, j) => {
     const b = new THREE.Bone();
-    b.name = n;
+    b.name = names[j];
     return b;
   });
   const holder = new THREE.Object3D() as THREE.Object3D & { skeleton: THREE.Skeleton };
@@ -122,6 +177,13 @@ function targetHolder(rig: CanonicalRig): { holder: THREE.Object3D & { skeleton:
   return { holder, bones };
 }
 
+/** Whether any joint of `[F, J, 3]` positions moves more than `tolCm` from where it is at frame 0. */
+function positionsMove(p: Float32Array, tolCm: number): boolean {
+  const n = J * 3;
+  for (let i = n; i < p.length; i++) if (Math.abs(p[i] - p[i % n]) > tolCm) return true;
+  return false;
+}
+
 const quat = (q: ArrayLike<number>, o: number) => new THREE.Quaternion(q[o + 1], q[o + 2], q[o + 3], q[o]);
 
 /**
@@ -133,10 +195,12 @@ export function threeRetarget(source: ThreeSource, target: CanonicalRig, options
   const srcMap = source.rig.report.mapping, tgtMap = target.report.mapping;
   const names: Record<string, string> = {};
   const localOffsets: Record<string, THREE.Matrix4> = {};
-  const sourceBoneNames = new Set(source.skeleton.bones.map((b) => b.name));
+  const targetNames = threeNodeNames(target.fileSkeleton.names);
+  const targetName = new Map(target.fileSkeleton.names.map((n, j) => [n, targetNames[j]]));
   CANONICAL_JOINTS.forEach((c, ci) => {
-    const s = srcMap[c], t = tgtMap[c];
-    if (!s || !t || !sourceBoneNames.has(s)) return;
+    const s = srcMap[c] ? source.boneName.get(srcMap[c]!) : undefined;
+    const t = tgtMap[c] ? targetName.get(tgtMap[c]!) : undefined;
+    if (!s || !t) return;
     names[t] = s;
     if (options.restAlign) {
       // target world = source world * A_src * inv(A_tgt)  (canonical globals G_file * A are equal in a copy)
@@ -144,55 +208,57 @@ export function threeRetarget(source: ThreeSource, target: CanonicalRig, options
       localOffsets[t] = new THREE.Matrix4().makeRotationFromQuaternion(a.multiply(b.invert()));
     }
   });
-  const hip = srcMap.Hips;
-  if (!hip || !names[tgtMap.Hips ?? '']) throw new Error('no hips joint on both rigs');
+  const hip = srcMap.Hips ? source.boneName.get(srcMap.Hips) : undefined;
+  if (!hip || !names[targetName.get(tgtMap.Hips ?? '') ?? '']) throw new Error('no hips joint on both rigs');
   const k = hipHeight(target.skeleton) / hipHeight(source.rig.skeleton);
   if (!(k > 0 && Number.isFinite(k))) throw new Error('a rig has no positive hip height');
 
   const { holder, bones } = targetHolder(target);
-  // Where three puts the source hips at frame 0 (BVHLoader adds root channels to the OFFSET, the library's
-  // reading replaces it), and where the copy puts the target's: hipPosition moves the one onto the other.
-  const scale = k * source.scale;
-  const hip0 = sourceHipAtStart(source, hip);
-  const r0 = source.firstRoot;
-  const want = new THREE.Vector3(r0[0], r0[1] * k, r0[2]);
-  const hipPosition = want.sub(hip0.multiplyScalar(scale)).divideScalar(scale);
-  const retargetOptions = {
-    names, hip, scale, hipPosition,
-    ...(options.restAlign ? { localOffsets } : {}),
-  } as SkeletonUtils.RetargetClipOptions;
-  const clip = SkeletonUtils.retargetClip(holder, source.skeleton, source.clip, retargetOptions);
-
-  // Play it on the target and sample every source frame.
-  const mixer = new THREE.AnimationMixer(holder);
-  const action = mixer.clipAction(clip);
-  action.setLoop(THREE.LoopOnce, 1);
-  action.clampWhenFinished = true;
-  action.play();
   const F = source.frames;
   const fs = target.fileSkeleton;
   const nF = fs.names.length;
   const worldMapped = new Float32Array(F * J * 3);
   const rotations = new Float32Array(F * nF * 4);
   const rootPositions = new Float32Array(F * 3);
-  const v = new THREE.Vector3();
-  for (let f = 0; f < F; f++) {
-    mixer.setTime(Math.min(f * source.frameTime, clip.duration));
-    holder.updateMatrixWorld(true);
-    for (let j = 0; j < nF; j++) {
-      const q = bones[j].quaternion;
-      rotations.set([q.w, q.x, q.y, q.z], (f * nF + j) * 4);
+  const { problems } = collectingWarnings(() => {
+    // Where three puts the source hips at frame 0 (BVHLoader adds root channels to the OFFSET, the library's
+    // reading replaces it), and where the copy puts the target's: hipPosition moves the one onto the other.
+    const scale = k * source.scale;
+    const hip0 = sourceHipAtStart(source, hip);
+    const r0 = source.firstRoot;
+    const want = new THREE.Vector3(r0[0], r0[1] * k, r0[2]);
+    const hipPosition = want.sub(hip0.multiplyScalar(scale)).divideScalar(scale);
+    const retargetOptions = {
+      names, hip, scale, hipPosition,
+      ...(options.restAlign ? { localOffsets } : {}),
+    } as SkeletonUtils.RetargetClipOptions;
+    const clip = SkeletonUtils.retargetClip(holder, source.skeleton, source.clip, retargetOptions);
+
+    // Play it on the target and sample every source frame.
+    const mixer = new THREE.AnimationMixer(holder);
+    const action = mixer.clipAction(clip);
+    action.setLoop(THREE.LoopOnce, 1);
+    action.clampWhenFinished = true;
+    action.play();
+    const v = new THREE.Vector3();
+    for (let f = 0; f < F; f++) {
+      mixer.setTime(Math.min(f * source.frameTime, clip.duration));
+      holder.updateMatrixWorld(true);
+      for (let j = 0; j < nF; j++) {
+        const q = bones[j].quaternion;
+        rotations.set([q.w, q.x, q.y, q.z], (f * nF + j) * 4);
+      }
+      rootPositions.set([bones[0].position.x, bones[0].position.y, bones[0].position.z], f * 3);
+      for (let c = 0; c < J; c++) {
+        const fj = target.fileJoint[c];
+        if (fj < 0) continue;
+        bones[fj].getWorldPosition(v);
+        worldMapped.set([v.x, v.y, v.z], (f * J + c) * 3);
+      }
     }
-    rootPositions.set([bones[0].position.x, bones[0].position.y, bones[0].position.z], f * 3);
-    for (let c = 0; c < J; c++) {
-      const fj = target.fileJoint[c];
-      if (fj < 0) continue;
-      bones[fj].getWorldPosition(v);
-      worldMapped.set([v.x, v.y, v.z], (f * J + c) * 3);
-    }
-  }
-  mixer.stopAllAction();
-  mixer.uncacheRoot(holder);
+    mixer.stopAllAction();
+    mixer.uncacheRoot(holder);
+  });
   const fileMotion: Motion = { skeleton: fs, fps: 1 / source.frameTime, frameCount: F, rotations, rootPositions };
   const canon = motionToCanonical(fileMotion, target);
   const canonPos = forwardKinematics(canon.skeleton.parents, canon.skeleton.offsets, canon.rotations, canon.rootPositions).positions;
@@ -209,5 +275,9 @@ export function threeRetarget(source: ThreeSource, target: CanonicalRig, options
       }
     }
   }
+  const why: string[] = [];
+  if (problems.length) why.push(`three.js printed ${problems.length} warning${problems.length > 1 ? 's' : ''} (first: ${problems[0]})`);
+  if (source.moves && !positionsMove(positions, 1e-5 * height(target.skeleton))) why.push('three.js output does not move (the source does)');
+  if (why.length) throw new Error(why.join('; '));
   return { positions, fileMotion, mappedCheckCm: check, mappedJoints: Object.keys(names), ms: performance.now() - t0 };
 }
