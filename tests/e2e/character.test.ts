@@ -3,8 +3,9 @@
  * no WebGPU flag: WASM inference, WebGL2 renderer): drop the character on the target panel, the page gets
  * ready, the mesh is drawn (pixels that change when it is hidden), the skinned joints posed by three.js's
  * AnimationMixer sit where the library's FK puts them (0.01 cm), *Export glTF* downloads a GLB with one
- * animation of the source's length, a VRM maps by its bone map, and broken or skinless files leave the
- * previous target in place. The character is one of ../shared/characters/valid when present, else a
+ * animation of the source's length, a VRM maps by its bone map, an FBX (written by tests/helpers/fbx.ts)
+ * is converted in the page and plays the same way, and broken or skinless files leave the previous target
+ * in place. The character is one of ../shared/characters/valid when present, else a
  * humanoid made with three.js (tests/helpers/characters.ts).
  */
 import { existsSync, readFileSync } from 'node:fs';
@@ -13,6 +14,7 @@ import type { Browser, Page } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { readGltf } from '../../src/index.js';
 import { avatarFiles, loadGlb, makeHumanoidGlb, readAvatar } from '../helpers/characters.js';
+import { makeHumanoidFbx } from '../helpers/fbx.js';
 import {
   ROOT, RESULTS, bannerText, chromiumMissing, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
 } from './harness.js';
@@ -172,5 +174,33 @@ describe.skipIf(chromiumMissing).each(runs)('character target ($name)', (run) =>
     expect(await rec.page.locator('#mapping-target select[data-canonical="LeftForeArm"]').inputValue()).toBe('J_Bip_L_LowerArm');
     expect((await hook())!.joints.length).toBe(22);
     expect(rec.foreign).toEqual([]);
+  }, 300_000);
+
+  it('converts an FBX in the page and poses its skinned mesh as the library computes', async () => {
+    await drop(rec.page, '#target-panel h2', [{ name: 'made.fbx', bytes: new TextEncoder().encode(makeHumanoidFbx()) }]);
+    await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'made.fbx', null, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect(await rec.page.locator('#mapping-target').textContent()).toMatch(/FBX, converted to glTF in the page/);
+    expect(await rec.page.locator('#mapping-target select[data-canonical="LeftForeArm"]').inputValue()).toBe('mixamorigLeftForeArm');
+    const both = await rec.page.evaluate(() => ({ c: window.__tdcn.character()!, r: window.__tdcn.lastResult()! }));
+    expect(both.c.joints.length).toBe(22);
+    let worst = 0;
+    both.c.joints.forEach((j, k) => {
+      for (let a = 0; a < 3; a++) worst = Math.max(worst, Math.abs(both.c.positions[k * 3 + a] - both.r.positions[(both.c.frame * 22 + j) * 3 + a]));
+    });
+    expect(worst).toBeLessThan(0.01);
+    // FBX centimetres are read as centimetres: 151 cm from the toes to the head joint in the canonical T-pose
+    // (metres read as centimetres would give 1.5 cm, centimetres read as metres 15,100 cm).
+    const info = (await rec.page.locator('#target-info').textContent())!;
+    expect(Number(/rest height (\d+) cm/.exec(info)?.[1]), info).toBeGreaterThan(140);
+    expect(Number(/rest height (\d+) cm/.exec(info)?.[1]), info).toBeLessThan(160);
+    const [download] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-gltf')]);
+    const doc = readGltf(new Uint8Array(readFileSync(await download.path())));
+    expect(doc.json.animations).toHaveLength(1);
+    const { gltf, warnings } = await loadGlb(new Uint8Array(readFileSync(await download.path())));
+    expect(warnings).toEqual([]);
+    const hips = gltf.scene.getObjectByName('mixamorigHips')!;
+    expect(hips).toBeDefined();
+    expect(rec.errors).toEqual([]);
   }, 300_000);
 });

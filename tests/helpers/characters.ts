@@ -54,10 +54,10 @@ export function installFileReader(): void {
 
 /** Joint names of the synthetic humanoid per naming family. */
 export type Naming = 'mixamo' | 'vrm';
-const CANON = ['Hips', 'Spine', 'Spine1', 'Spine2', 'Neck', 'Head', 'LeftUpLeg', 'LeftLeg', 'LeftFoot', 'LeftToeBase',
+export const CANON = ['Hips', 'Spine', 'Spine1', 'Spine2', 'Neck', 'Head', 'LeftUpLeg', 'LeftLeg', 'LeftFoot', 'LeftToeBase',
   'RightUpLeg', 'RightLeg', 'RightFoot', 'RightToeBase', 'LeftShoulder', 'LeftArm', 'LeftForeArm', 'LeftHand',
   'RightShoulder', 'RightArm', 'RightForeArm', 'RightHand'];
-const PARENT = [-1, 0, 1, 2, 3, 4, 0, 6, 7, 8, 0, 10, 11, 12, 3, 14, 15, 16, 3, 18, 19, 20];
+export const PARENT = [-1, 0, 1, 2, 3, 4, 0, 6, 7, 8, 0, 10, 11, 12, 3, 14, 15, 16, 3, 18, 19, 20];
 /** VRM-style names (UniVRM's J_Bip_*), which the name mapper does not know; the VRM map has to do it. */
 const VRM_NAMES = ['J_Bip_C_Hips', 'J_Bip_C_Spine', 'J_Bip_C_Chest', 'J_Bip_C_UpperChest', 'J_Bip_C_Neck', 'J_Bip_C_Head',
   'J_Bip_L_UpperLeg', 'J_Bip_L_LowerLeg', 'J_Bip_L_Foot', 'J_Bip_L_ToeBase', 'J_Bip_R_UpperLeg', 'J_Bip_R_LowerLeg',
@@ -67,7 +67,7 @@ const VRM_BONE = ['hips', 'spine', 'chest', 'upperChest', 'neck', 'head', 'leftU
   'leftToes', 'rightUpperLeg', 'rightLowerLeg', 'rightFoot', 'rightToes', 'leftShoulder', 'leftUpperArm',
   'leftLowerArm', 'leftHand', 'rightShoulder', 'rightUpperArm', 'rightLowerArm', 'rightHand'];
 /** Rest offsets in metres (a 1.7 m figure facing +Z), arms down 40 degrees (A-pose) when `aPose`. */
-function restOffsets(aPose: boolean): [number, number, number][] {
+export function restOffsets(aPose: boolean): [number, number, number][] {
   const a = aPose ? (40 * Math.PI) / 180 : 0;
   const arm = (s: number, l: number): [number, number, number] => [s * l * Math.cos(a), -l * Math.sin(a), 0];
   return [[0, 0.95, 0], [0, 0.1, 0], [0, 0.1, 0], [0, 0.1, 0], [0, 0.15, 0], [0, 0.1, 0],
