@@ -176,6 +176,24 @@ describe.skipIf(chromiumMissing).each(runs)('character target ($name)', (run) =>
     expect(rec.foreign).toEqual([]);
   }, 300_000);
 
+  it('takes a .gltf dropped together with its .bin, and exports one self-contained GLB', async () => {
+    const doc = readGltf(await makeHumanoidGlb({ aPose: true }));
+    const json = structuredClone(doc.json);
+    json.buffers = [{ byteLength: json.buffers![0].byteLength, uri: 'body.bin' }];
+    await drop(rec.page, '#target-panel h2', [
+      { name: 'split.gltf', bytes: new TextEncoder().encode(JSON.stringify(json)) },
+      { name: 'body.bin', bytes: doc.buffers[0]!.subarray(0, json.buffers[0].byteLength) },
+    ]);
+    await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'split.gltf', null, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect((await hook())!.meshCount).toBe(1);
+    const [download] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-gltf')]);
+    const out = readGltf(new Uint8Array(readFileSync(await download.path())));
+    expect(out.json.buffers!.every((b) => b.uri === undefined)).toBe(true);
+    expect(out.json.animations).toHaveLength(1);
+    expect(rec.errors).toEqual([]);
+  }, 300_000);
+
   it('converts an FBX in the page and poses its skinned mesh as the library computes', async () => {
     await drop(rec.page, '#target-panel h2', [{ name: 'made.fbx', bytes: new TextEncoder().encode(makeHumanoidFbx()) }]);
     await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'made.fbx', null, { timeout: 240_000, polling: 200 });
