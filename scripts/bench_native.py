@@ -107,7 +107,7 @@ def run_native(model: Path, meta: dict, inputs: Path, sizes: list[int], threads:
             windows = [(a, min(a + window, T)) for a in range(0, T, window)]
             chunks = [np.ascontiguousarray(xp[a : b + 2 * pad][None]) for a, b in windows]
 
-            def once():
+            def once(sess=sess, chunks=chunks):  # bind this iteration's session and inputs
                 return np.concatenate([sess.run([name_out], {name_in: c})[0][0] for c in chunks], 0)
 
             y = once()  # warm-up

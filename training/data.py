@@ -444,7 +444,7 @@ def make_synthetic_clip(frames: int = 300, seed: int = 0, offsets: np.ndarray | 
     t = np.arange(frames) / fps
     J = len(JOINTS)
     aa = np.zeros((frames, J, 3))
-    for k in range(3):
+    for _ in range(3):
         freq = rng.uniform(0.2, 1.5, size=(J, 3))
         phase = rng.uniform(0, 2 * math.pi, size=(J, 3))
         amp = rng.uniform(0.05, 0.25, size=(J, 3))

@@ -32,7 +32,7 @@ def test_budget_table_rows_come_from_the_jsons():
     assert "foot skate 10.2 cm/s" in text  # the copy's value, from the first budget's default JSON
     assert "| 3000 | default | 2 | 9 | 12.4 | 0.0111 | 1.05 | 0.006 |" in text
     assert "| 8000 | A3 (no height loss) | 2 | 9 | 40.6 | 0.0886 | 1.05 | 0.048 |" in text
-    assert sum(1 for l in lines if l.startswith("| 3000") or l.startswith("| 8000")) == 4
+    assert sum(1 for line in lines if line.startswith("| 3000") or line.startswith("| 8000")) == 4
 
 
 def test_main_writes_the_budget_section_and_rejects_a_bad_spec(tmp_path):
