@@ -11,7 +11,8 @@ export {
 } from './skeleton/canonical.js';
 export { mapJoints, normaliseJointName, MappingError, type MappingOverride, type JointMapping } from './skeleton/mapping.js';
 export { buildCanonicalRig, canonicalise, motionToCanonical, canonicalToMotion, VIRTUAL_LEAF_LENGTH } from './skeleton/canonicalise.js';
-export { height, hipHeight, HEIGHT_JOINTS } from './skeleton/height.js';
+export { height, hipHeight } from './skeleton/height.js';
+export { HEIGHT_JOINTS, FOOT_JOINTS, FOOT_JOINT_NAMES, JOINT_COUNT, INPUT_BLOCKS, OUTPUT_BLOCKS } from './contract.js';
 export { scaleRig, type Proportions } from './skeleton/proportions.js';
 export { TARGET_PRESETS, presetRig, type TargetPreset } from './skeleton/presets.js';
 export { importBvh, importParsedBvh, rigFromBvh, exportBvh, NonFiniteError, type ImportedClip, type ImportOptions, type UnitsChoice } from './io.js';

@@ -1,6 +1,6 @@
 /** Feature building, normalisation and output decoding on hand-worked cases; height and hip height. */
 import { describe, expect, it } from 'vitest';
-import canonical from '../src/skeleton/canonical.json' with { type: 'json' };
+import canonical from '../contract/canonical.json' with { type: 'json' };
 import { restPositions } from '../src/math/fk.js';
 import { qfromAxisAngle, type Quat } from '../src/math/quat.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures } from '../src/model/features.js';

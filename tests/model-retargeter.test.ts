@@ -4,7 +4,7 @@
  */
 import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
-import canonical from '../src/skeleton/canonical.json' with { type: 'json' };
+import canonical from '../contract/canonical.json' with { type: 'json' };
 import { qfromAxisAngle } from '../src/math/quat.js';
 import { loadBundle, type ModelBundle } from '../src/model/bundle.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures } from '../src/model/features.js';

@@ -16,7 +16,7 @@ describe('the built package', () => {
   });
 
   it('emits ESM and type declarations for the public entry', () => {
-    for (const f of ['dist/index.js', 'dist/index.d.ts', 'dist/cli/main.js', 'dist/skeleton/canonical.json']) {
+    for (const f of ['dist/index.js', 'dist/index.d.ts', 'dist/cli/main.js', 'dist/contract.js', 'contract/canonical.json', 'contract/protocol.json']) {
       expect(existsSync(join(ROOT, f)), f).toBe(true);
     }
   });

@@ -17,6 +17,7 @@ from .normalisation import (  # noqa: F401  (re-exported: the normalisation rule
     CLIP_BLOCKS,
     CLIP_LIMIT,
     INPUT_BLOCKS,
+    OUTPUT_BLOCKS,
     STD_FLOOR_FRACTION,
     STD_TYPICAL_MIN,
     clip_limits,
@@ -52,7 +53,6 @@ __all__ = [
 ]
 
 J = NUM_JOINTS
-OUTPUT_BLOCKS = [("q", 4 * J), ("r", 3)]
 NUM_INPUT = sum(n for _, n in INPUT_BLOCKS)  # 223
 NUM_OUTPUT = sum(n for _, n in OUTPUT_BLOCKS)  # 91
 

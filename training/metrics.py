@@ -50,36 +50,32 @@ Definitions
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import numpy as np
 
 from .bvh import qconj, qrot, quat_fk
 
-CANONICAL_PATH = Path(__file__).resolve().parent.parent / "src" / "skeleton" / "canonical.json"
-CANONICAL = json.loads(CANONICAL_PATH.read_text())
-JOINTS: list[str] = list(CANONICAL["joints"])
-PARENTS: list[int] = [int(p) for p in CANONICAL["parents"]]
-HEIGHT_INDICES = [JOINTS.index(n) for n in CANONICAL["heightJoints"]]
-FOOT_JOINTS: list[str] = [*CANONICAL["footJoints"]["left"], *CANONICAL["footJoints"]["right"]]
-FOOT_INDICES = [JOINTS.index(n) for n in FOOT_JOINTS]
+# The protocol constants are the contract's (contract/protocol.json); the metrics re-export them.
+from .contract import (  # noqa: F401
+    BELOW_FLOOR_TOLERANCE_CM,
+    CANONICAL,
+    CONTACT_HEIGHT,
+    CONTACT_SPEED,
+    FLOOR_PERCENTILE,
+    FOOT_JOINTS,
+    HEIGHT_JOINTS,
+    JOINTS,
+    PARENTS,
+    SHORT_MIN_TAIL,
+    SHORT_WINDOW,
+    UNIFORM_SCALES,
+)
 
-#: Foot contact: speed below this many heights per second ...
-CONTACT_SPEED = 0.3
-#: ... and height less than this many heights above the joint's floor (FLOOR_PERCENTILE of its y).
-CONTACT_HEIGHT = 0.06
-FLOOR_PERCENTILE = 0.05
-#: A contacting joint further than this below the target floor counts in ``footBelowFloorFrac`` (cm).
-BELOW_FLOOR_TOLERANCE_CM = 1.0
+HEIGHT_INDICES = [JOINTS.index(n) for n in HEIGHT_JOINTS]
+FOOT_INDICES = [JOINTS.index(n) for n in FOOT_JOINTS]
 #: (hip, knee, ankle) per leg, left then right.
 LEG_CHAINS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "RightFoot"))
-#: Window length of MSE_h "short", and the shortest tail window kept.
-SHORT_WINDOW = 120
-SHORT_MIN_TAIL = 30
-#: The uniform scales of the uniform-scale error.
-UNIFORM_SCALES = (0.5, 0.8, 1.25, 1.5)
 
 __all__ = [
     "JOINTS", "PARENTS", "FOOT_JOINTS", "CONTACT_SPEED", "CONTACT_HEIGHT", "SHORT_WINDOW", "UNIFORM_SCALES",

@@ -7,16 +7,10 @@ p and s blocks clamped to ``[-CLIP_LIMIT, CLIP_LIMIT]`` (``clip_limits``). model
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import numpy as np
 
-_CANONICAL = Path(__file__).resolve().parents[1] / "src" / "skeleton" / "canonical.json"
-_J = len(json.loads(_CANONICAL.read_text(encoding="utf-8"))["joints"])
-
-#: The network's input blocks in order (docs/ARCHITECTURE.md, "Network features"): p, q, r, s.
-INPUT_BLOCKS = [("p", 3 * _J), ("q", 4 * _J), ("r", 3), ("s", 3 * _J)]
+#: The network's input blocks in order (docs/ARCHITECTURE.md, "Network features"): p, q, r, s; and its outputs.
+from .contract import INPUT_BLOCKS, OUTPUT_BLOCKS  # noqa: F401  (re-exported with the normalisation rule)
 
 #: Each input channel's std is floored at this fraction of its block's typical std (below). Channels that
 #: hardly vary in training (the canonical Spine offset's x is 0 +- 2e-6 cm on every training rig) would

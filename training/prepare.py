@@ -20,6 +20,7 @@ globbing `<out>/*.npz` never trains on them. Without SOURCES.json every `*.bvh` 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import shutil
@@ -32,12 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from .bvh import UNIT_SCALES, BvhError, descendants, forward_kinematics, local_transforms, quat_fk, read_bvh
+from .contract import CANONICAL
 from .resample import positive_w, resample_clip, snap_fps
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = REPO / ".cache" / "data"
 DEFAULT_OUT = REPO / "training" / "data" / "prepared"
-CANONICAL_JSON = REPO / "src" / "skeleton" / "canonical.json"
 
 #: Position check tolerance (cm).
 TOLERANCE_CM = 1e-3
@@ -51,7 +52,8 @@ class PrepareError(RuntimeError):
 
 
 def canonical_skeleton() -> dict:
-    return json.loads(CANONICAL_JSON.read_text())
+    """A fresh copy of the contract's canonical skeleton (contract/canonical.json)."""
+    return copy.deepcopy(CANONICAL)
 
 
 # ---------------------------------------------------------------------------------------------------------

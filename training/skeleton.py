@@ -1,4 +1,4 @@
-"""The canonical 22-joint skeleton (read from ``src/skeleton/canonical.json``) and torch forward kinematics.
+"""The canonical 22-joint skeleton (the contract's: training/contract.py) and torch forward kinematics.
 
 Conventions (docs/ARCHITECTURE.md): centimetres, Y up, the character faces +Z, its left is +X.
 ``global_j = global_parent * local_j``, ``pos_j = pos_parent + rotate(global_parent, offset_j)``; the root's
@@ -7,11 +7,9 @@ rotation is global and its position is given per frame.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import torch
 
+from .contract import CANONICAL, CANONICAL_PATH, FOOT_JOINTS, HEIGHT_JOINTS, JOINTS, NUM_JOINTS, PARENTS
 from .quaternion import qmul, qrot
 
 __all__ = [
@@ -33,21 +31,8 @@ __all__ = [
     "rest_positions",
 ]
 
-CANONICAL_PATH = Path(__file__).resolve().parents[1] / "src" / "skeleton" / "canonical.json"
-
-
-def _load(path: Path = CANONICAL_PATH) -> dict:
-    with open(path, "r", encoding="utf-8") as f:
-        return json.load(f)
-
-
-CANONICAL: dict = _load()
-JOINTS: list[str] = list(CANONICAL["joints"])
-PARENTS: list[int] = [int(p) for p in CANONICAL["parents"]]
-NUM_JOINTS: int = len(JOINTS)
-HEIGHT_JOINTS: list[str] = list(CANONICAL["heightJoints"])
 HEIGHT_INDICES: list[int] = [JOINTS.index(n) for n in HEIGHT_JOINTS]
-FOOT_INDICES: list[int] = [JOINTS.index(n) for side in ("left", "right") for n in CANONICAL["footJoints"][side]]
+FOOT_INDICES: list[int] = [JOINTS.index(n) for n in FOOT_JOINTS]
 
 assert NUM_JOINTS == 22 and PARENTS[0] == -1
 assert all(0 <= PARENTS[j] < j for j in range(1, NUM_JOINTS)), "parents must precede children"

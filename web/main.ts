@@ -9,7 +9,7 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, forwardKinematics, gltfNodeTracks, importBvh, lockFeet,
+  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, forwardKinematics, gltfNodeTracks, importBvh, lockFeet,
   presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
   type CanonicalRig, type ImportedClip, type MappingOverride, type Motion,
 } from '../src/index.js';
@@ -417,8 +417,8 @@ function refreshView(): void {
     const origin: [number, number] = [source.posed.positions[0], source.posed.positions[2]];
     const J = source.posed.skeleton.names.length;
     const tracks: Track[] = [{ label: 'source', color: css(COLORS.source), xz: rootTrack(source.posed.positions, source.posed.frameCount, J, origin) }];
-    if (main) tracks.push({ label: METHOD_LABEL[method], color: css(COLORS.retargeted), xz: rootTrack(shown(main).posed.positions, main.posed.frameCount, 22, origin) });
-    if (showBoth && other && main) tracks.push({ label: METHOD_LABEL[otherMethod], color: css(COLORS.ghost), xz: rootTrack(shown(other).posed.positions, other.posed.frameCount, 22, origin), dashed: true });
+    if (main) tracks.push({ label: METHOD_LABEL[method], color: css(COLORS.retargeted), xz: rootTrack(shown(main).posed.positions, main.posed.frameCount, JOINT_COUNT, origin) });
+    if (showBoth && other && main) tracks.push({ label: METHOD_LABEL[otherMethod], color: css(COLORS.ghost), xz: rootTrack(shown(other).posed.positions, other.posed.frameCount, JOINT_COUNT, origin), dashed: true });
     trajectory.setTracks(tracks);
   }
   if (modelState === 'failed') status.noModel();
@@ -514,7 +514,7 @@ function exportCharacter(): void {
 // ------------------------------------------------------------------------------------------ test hooks
 
 export interface TestHooks {
-  /** The retargeted clip on screen: world positions `[F, 22, 3]` flattened, its method and backend. */
+  /** The retargeted clip on screen: world positions `[F, J, 3]` flattened (J = JOINT_COUNT), its method and backend. */
   lastResult(): {
     positions: number[]; frameCount: number; jointCount: number; method: Method; backend: Backend | 'none'; ms: number;
     source: string; target: string; targetOffsets: number[]; feetLocked: boolean;

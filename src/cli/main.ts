@@ -21,8 +21,8 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, MappingError, NonFiniteError, TARGET_PRESETS, addAnimationToGltf,
-  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, forwardKinematics, height, hipHeight, importBvh, loadBundle,
-  lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
+  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, forwardKinematics, height, hipHeight, importBvh, JOINT_COUNT,
+  loadBundle, lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
   type Units, type UnitsChoice,
 } from '../index.js';
 
@@ -225,20 +225,21 @@ function printWarnings(warnings: readonly string[]): void {
   for (const w of warnings) process.stderr.write(`tdcn-retarget: warning: ${w}\n`);
 }
 
-/** World positions `[F, 22, 3]` of the canonical joints: the file's own joints where mapped, canonical FK for virtual ones. */
+/** World positions `[F, J, 3]` of the J canonical joints: the file's own joints where mapped, canonical FK for virtual ones. */
 function canonicalJointPositions(imp: ImportedClip): Float32Array {
+  const J = JOINT_COUNT;
   const { clip, rig, fileMotion } = imp;
   const F = clip.frameCount;
   const nJ = fileMotion.skeleton.names.length;
   const fileFk = forwardKinematics(fileMotion.skeleton.parents, fileMotion.skeleton.offsets, fileMotion.rotations,
     fileMotion.rootPositions, fileMotion.translations).positions;
   const canonFk = forwardKinematics(clip.skeleton.parents, clip.skeleton.offsets, clip.rotations, clip.rootPositions).positions;
-  const out = new Float32Array(F * 22 * 3);
+  const out = new Float32Array(F * J * 3);
   for (let f = 0; f < F; f++) {
-    for (let c = 0; c < 22; c++) {
+    for (let c = 0; c < J; c++) {
       const fj = rig.fileJoint[c];
-      const src = fj >= 0 ? fileFk.subarray((f * nJ + fj) * 3, (f * nJ + fj) * 3 + 3) : canonFk.subarray((f * 22 + c) * 3, (f * 22 + c) * 3 + 3);
-      out.set(src, (f * 22 + c) * 3);
+      const src = fj >= 0 ? fileFk.subarray((f * nJ + fj) * 3, (f * nJ + fj) * 3 + 3) : canonFk.subarray((f * J + c) * 3, (f * J + c) * 3 + 3);
+      out.set(src, (f * J + c) * 3);
     }
   }
   return out;
@@ -328,7 +329,7 @@ async function cmdInspect(argv: string[]): Promise<void> {
   };
   if (values.json || values.positions) {
     const out: Record<string, unknown> = { ...info };
-    if (values.positions) out.positions = nested(canonicalJointPositions(imp), clip.frameCount, 22);
+    if (values.positions) out.positions = nested(canonicalJointPositions(imp), clip.frameCount, JOINT_COUNT);
     process.stdout.write(JSON.stringify(out) + '\n');
     return;
   }

@@ -16,17 +16,19 @@
  */
 import { motionPositions } from '../math/fk.js';
 import { copyRetarget } from '../retarget/copy.js';
-import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
+import {
+  BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW,
+  UNIFORM_SCALES,
+} from '../contract.js';
 import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion, Skeleton } from '../skeleton/types.js';
 import {
-  BELOW_FLOOR_TOLERANCE_CM, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_WINDOW, contactMetrics, footContacts,
-  footSkate, kneePop, mseHLong, mseHShort, rmsError, smoothnessRatio,
+  contactMetrics, footContacts, footSkate, kneePop, mseHLong, mseHShort, rmsError, smoothnessRatio,
 } from '../metrics/index.js';
 
 export const J = CANONICAL_JOINTS.length;
-/** The scales of the uniform-scale test (DESIGN.md). */
-export const UNIFORM_SCALES = [0.5, 0.8, 1.25, 1.5] as const;
+/** The scales of the uniform-scale test (contract/protocol.json), for the evaluation's callers. */
+export { UNIFORM_SCALES };
 
 /** World positions `[F, 22, 3]` (cm) of a canonical motion. */
 export const canonicalPositions: (m: Motion) => Float32Array = motionPositions;
@@ -336,9 +338,9 @@ export function definitions(): Record<string, string | number> {
   return {
     positions: 'world positions of the 22 canonical joints in cm (canonical FK; equal to the file rig\'s own joints where mapped)',
     reference: 'copy: canonical local rotations copied, root scaled by the hip-height ratio (DESIGN.md)',
-    mse_h: `mean over frames and joints of |p - p_copy|^2 / H(target), cm, first-frame root aligned; short = ${SHORT_WINDOW}-frame windows each aligned at its first frame (tail >= 30 frames kept), long = whole clip`,
+    mse_h: `mean over frames and joints of |p - p_copy|^2 / H(target), cm, first-frame root aligned; short = ${SHORT_WINDOW}-frame windows each aligned at its first frame (tail >= ${SHORT_MIN_TAIL} frames kept), long = whole clip`,
     mse_h_pose: 'the same with every frame\'s root moved onto the reference\'s root (the pose alone, root drift left out); not a DESIGN.md metric, a diagnostic',
-    foot_skate: `mean horizontal speed (cm/s) of the output's foot and toe joints over the source's contact frames; contact: speed / H_src < ${CONTACT_SPEED} per s and height above the joint's 5th-percentile floor < ${CONTACT_HEIGHT} H_src`,
+    foot_skate: `mean horizontal speed (cm/s) of the output's foot and toe joints over the source's contact frames; contact: speed / H_src < ${CONTACT_SPEED} per s and height above the joint's ${FLOOR_PERCENTILE * 100}th-percentile floor < ${CONTACT_HEIGHT} H_src`,
     uniform_scale_err: `target = source skeleton x s, s in ${UNIFORM_SCALES.join(', ')}; RMS world error / H(target) against the exact answer (same rotations, root x s)`,
     cycle_err: 'A -> B -> A with the same method; RMS world error / H(A)',
     smoothness: 'mean joint acceleration / H(target) of the output over the same of the source / H(source) (1 = as smooth as the source)',

@@ -2,16 +2,13 @@
  * Evaluation metrics of DESIGN.md's protocol, defined once in docs/ARCHITECTURE.md ("Metric definitions");
  * training/metrics.py computes the same numbers. Positions are `[F, J, 3]` world positions in cm.
  */
-import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
+import {
+  BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, FOOT_JOINT_NAMES,
+  SHORT_MIN_TAIL, SHORT_WINDOW,
+} from '../contract.js';
 
-export const SHORT_WINDOW = 120;
-export const CONTACT_SPEED = 0.3; // heights per second
-export const CONTACT_HEIGHT = 0.06; // heights above the clip's floor
-/** The floor of a clip: this percentile (sorted, index floor(q (F - 1))) of a foot joint's y over the clip. */
-export const FLOOR_PERCENTILE = 0.05;
-/** A contacting joint further than this below the target floor counts in `foot_below_floor_frac` (cm). */
-export const BELOW_FLOOR_TOLERANCE_CM = 1;
-export const FOOT_NAMES = ['LeftFoot', 'LeftToeBase', 'RightFoot', 'RightToeBase'] as const;
+// The protocol constants live in contract/protocol.json; the metrics re-export them for their callers.
+export { BELOW_FLOOR_TOLERANCE_CM, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW };
 
 function checkSame(a: Float32Array, b: Float32Array, what: string): void {
   if (a.length !== b.length) throw new Error(`${what}: arrays differ in length (${a.length} vs ${b.length})`);
@@ -45,7 +42,7 @@ export function shortWindows(F: number, size = SHORT_WINDOW): [number, number][]
   const out: [number, number][] = [];
   for (let s = 0; s < F; s += size) {
     const e = Math.min(F, s + size);
-    if (e - s === size || e - s >= 30) out.push([s, e]);
+    if (e - s === size || e - s >= SHORT_MIN_TAIL) out.push([s, e]);
   }
   return out;
 }
@@ -74,7 +71,7 @@ function percentile(values: Float32Array, q: number): number {
 export function footContacts(positions: Float32Array, H: number, fps: number, J = CANONICAL_JOINTS.length): Uint8Array {
   const F = positions.length / (J * 3);
   const out = new Uint8Array(F * 4);
-  FOOT_NAMES.forEach((name, k) => {
+  FOOT_JOINT_NAMES.forEach((name, k) => {
     const j = CANONICAL_JOINTS.indexOf(name);
     const ys = new Float32Array(F);
     for (let f = 0; f < F; f++) ys[f] = positions[(f * J + j) * 3 + 1];
@@ -92,7 +89,7 @@ export function footContacts(positions: Float32Array, H: number, fps: number, J 
 export function footSkate(positions: Float32Array, contacts: Uint8Array, fps: number, J = CANONICAL_JOINTS.length): { cmPerS: number; contactFrames: number } {
   const F = positions.length / (J * 3);
   let s = 0, n = 0;
-  FOOT_NAMES.forEach((name, k) => {
+  FOOT_JOINT_NAMES.forEach((name, k) => {
     const j = CANONICAL_JOINTS.indexOf(name);
     for (let f = 0; f < F; f++) {
       if (!contacts[f * 4 + k]) continue;
@@ -132,7 +129,7 @@ export function smoothnessRatio(out: Float32Array, outH: number, src: Float32Arr
   return base > 0 ? meanAcceleration(out, outH, fps, J) / base : 0;
 }
 
-const FOOT_JOINT_INDEX = FOOT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+const FOOT_JOINT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
 
 /** Per frame, the y (cm) of the lowest of the four foot and toe joints: `[F]`. */
 function lowestFootY(positions: Float32Array, J: number): Float64Array {

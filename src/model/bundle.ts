@@ -5,13 +5,9 @@
  * (Node), or from bytes already in memory, and validates the metadata against the canonical skeleton and
  * the feature contract. Every validation error names the offending field.
  */
-import canonical from '../skeleton/canonical.json' with { type: 'json' };
+import { CANONICAL_JOINTS, CANONICAL_PARENTS, HEIGHT_JOINTS, INPUT_BLOCKS, OUTPUT_BLOCKS, type FeatureBlock } from '../contract.js';
 
-/** One named block of channels in the network's per-frame input or output vector. */
-export interface FeatureBlock {
-  name: string;
-  size: number;
-}
+export type { FeatureBlock } from '../contract.js';
 
 /** One training file and its licence. */
 export interface TrainingDataEntry {
@@ -151,7 +147,7 @@ function numberArray(parent: Record<string, unknown>, key: string, path: string,
 }
 
 function blocks(
-  parent: Record<string, unknown>, key: string, expected: FeatureBlock[],
+  parent: Record<string, unknown>, key: string, expected: readonly FeatureBlock[],
 ): FeatureBlock[] {
   const v = get(parent, key, key);
   if (!Array.isArray(v)) fail(key, 'must be an array of {name, size}');
@@ -166,7 +162,7 @@ function blocks(
     const size = int(b, 'size', `${path}.size`, 1);
     if (name !== expected[i].name) fail(`${path}.name`, `must be "${expected[i].name}" (blocks in order ${names}), got "${name}"`);
     if (size !== expected[i].size) {
-      fail(`${path}.size`, `must be ${expected[i].size} for block "${name}" with ${canonical.joints.length} joints, got ${size}`);
+      fail(`${path}.size`, `must be ${expected[i].size} for block "${name}" with ${CANONICAL_JOINTS.length} joints, got ${size}`);
     }
     return { name, size };
   });
@@ -199,14 +195,13 @@ export function validateMeta(json: unknown): ModelMeta {
   }
   str(m, 'name');
 
-  const J = canonical.joints.length;
   const joints = get(m, 'joints', 'joints');
-  if (!Array.isArray(joints) || !sameList(joints, canonical.joints)) {
-    fail('joints', `must equal the canonical joints of canonical.json (${canonical.joints.join(', ')})`);
+  if (!Array.isArray(joints) || !sameList(joints, CANONICAL_JOINTS)) {
+    fail('joints', `must equal the canonical joints of canonical.json (${CANONICAL_JOINTS.join(', ')})`);
   }
   const parents = get(m, 'parents', 'parents');
-  if (!Array.isArray(parents) || !sameList(parents, canonical.parents)) {
-    fail('parents', `must equal the canonical parents of canonical.json ([${canonical.parents.join(',')}])`);
+  if (!Array.isArray(parents) || !sameList(parents, [...CANONICAL_PARENTS])) {
+    fail('parents', `must equal the canonical parents of canonical.json ([${CANONICAL_PARENTS.join(',')}])`);
   }
 
   const fps = get(m, 'fps', 'fps');
@@ -215,10 +210,8 @@ export function validateMeta(json: unknown): ModelMeta {
   const rf = int(m, 'receptiveField', 'receptiveField', 1);
   if (rf !== 2 * pad + 1) fail('receptiveField', `must equal 2 * pad + 1 = ${2 * pad + 1}, got ${rf}`);
 
-  const inputBlocks = blocks(m, 'inputBlocks', [
-    { name: 'p', size: 3 * J }, { name: 'q', size: 4 * J }, { name: 'r', size: 3 }, { name: 's', size: 3 * J },
-  ]);
-  const outputBlocks = blocks(m, 'outputBlocks', [{ name: 'q', size: 4 * J }, { name: 'r', size: 3 }]);
+  const inputBlocks = blocks(m, 'inputBlocks', INPUT_BLOCKS);
+  const outputBlocks = blocks(m, 'outputBlocks', OUTPUT_BLOCKS);
   const fIn = inputBlocks.reduce((a, b) => a + b.size, 0);
 
   const norm = obj(m, 'normalisation');
@@ -240,8 +233,8 @@ export function validateMeta(json: unknown): ModelMeta {
 
   const h = obj(m, 'height');
   const hj = get(h, 'joints', 'height.joints');
-  if (!Array.isArray(hj) || !sameList(hj, canonical.heightJoints)) {
-    fail('height.joints', `must equal canonical.json's heightJoints (${canonical.heightJoints.join(', ')})`);
+  if (!Array.isArray(hj) || !sameList(hj, HEIGHT_JOINTS)) {
+    fail('height.joints', `must equal canonical.json's heightJoints (${HEIGHT_JOINTS.join(', ')})`);
   }
   str(h, 'definition', 'height.definition');
 

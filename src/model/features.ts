@@ -8,13 +8,14 @@
  *  - s (66): the target's canonical offsets, root row zero, cm (the same for every frame).
  * Output per frame (91): q (88, raw, normalised here per joint) then r (3, root in target heights).
  */
+import { JOINT_COUNT } from '../contract.js';
 import { forwardKinematics, type FkResult } from '../math/fk.js';
 import { qnormalizeAll } from '../math/quat.js';
 import { height } from '../skeleton/height.js';
 import type { Motion, Skeleton } from '../skeleton/types.js';
 
-/** Number of canonical joints the features are built for. */
-export const FEATURE_JOINTS = 22;
+/** Number of canonical joints the features are built for (the contract's joint count). */
+export const FEATURE_JOINTS = JOINT_COUNT;
 /** Input channels per frame: 3J + 4J + 3 + 3J. */
 export const INPUT_CHANNELS = 3 * FEATURE_JOINTS + 4 * FEATURE_JOINTS + 3 + 3 * FEATURE_JOINTS;
 /** Output channels per frame: 4J + 3. */

@@ -14,9 +14,10 @@ import { motionPositions } from '../math/fk.js';
 import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height } from '../skeleton/height.js';
 import type { Motion } from '../skeleton/types.js';
-import { FOOT_NAMES, footContacts } from '../metrics/index.js';
+import { FOOT_JOINT_NAMES } from '../contract.js';
+import { footContacts } from '../metrics/index.js';
 
-const FOOT_INDEX = FOOT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+const FOOT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
 
 /**
  * Foot contacts `[F, 4]` (LeftFoot, LeftToeBase, RightFoot, RightToeBase) of a canonical source motion, by the

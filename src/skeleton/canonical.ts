@@ -1,22 +1,10 @@
 /**
- * The canonical 22-joint skeleton (data in canonical.json, shared with the Python package).
+ * The canonical 22-joint skeleton: the contract's joints (src/contract.ts, from contract/canonical.json, shared
+ * with the Python package) and what derives from them (index lookup, children).
  */
-import data from './canonical.json' with { type: 'json' };
+import { CANONICAL_JOINTS, CANONICAL_PARENTS } from '../contract.js';
 
-export const CANONICAL_JOINTS: readonly string[] = data.joints;
-export const CANONICAL_PARENTS: Int32Array = Int32Array.from(data.parents);
-export const JOINT_COUNT = CANONICAL_JOINTS.length;
-
-/** Unit direction of each joint's offset in the canonical T-pose (null for the root). */
-export const BONE_DIRECTIONS: readonly ([number, number, number] | null)[] =
-  data.boneDirections as unknown as ([number, number, number] | null)[];
-
-/** Direction a leaf joint's own segment points in the canonical T-pose. */
-export const LEAF_DIRECTIONS: Readonly<Record<string, [number, number, number]>> =
-  data.leafDirections as unknown as Record<string, [number, number, number]>;
-
-export const HEIGHT_JOINTS: readonly string[] = data.heightJoints;
-export const FOOT_JOINTS: { left: string[]; right: string[] } = data.footJoints;
+export { BONE_DIRECTIONS, CANONICAL_JOINTS, CANONICAL_PARENTS, JOINT_COUNT, LEAF_DIRECTIONS } from '../contract.js';
 
 /** Index of a canonical joint by name (throws for an unknown name). */
 export function jointIndex(name: string): number {

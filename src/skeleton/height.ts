@@ -2,17 +2,12 @@
  * Height definitions shared by features, metrics and the classical baseline (docs/ARCHITECTURE.md,
  * "Definitions used everywhere").
  *
- * - `height(s)`: the sum of the offset lengths of canonical.json's `heightJoints`.
+ * - `height(s)`: the sum of the offset lengths of the contract's `heightJoints` (contract/canonical.json).
  * - `hipHeight(s)`: rest-pose (identity rotations) y(Hips) - min y(LeftFoot, LeftToeBase, RightFoot, RightToeBase).
  */
-import canonical from './canonical.json' with { type: 'json' };
+import { FOOT_JOINT_NAMES, HEIGHT_JOINTS } from '../contract.js';
 import { restPositions } from '../math/fk.js';
 import type { Skeleton } from './types.js';
-
-/** Joint names whose offset lengths add up to the height H(s), from canonical.json. */
-export const HEIGHT_JOINTS: readonly string[] = canonical.heightJoints;
-
-const FOOT_JOINTS: readonly string[] = [...canonical.footJoints.left, ...canonical.footJoints.right];
 
 function jointIndex(skeleton: Skeleton, name: string, what: string): number {
   const j = skeleton.names.indexOf(name);
@@ -45,6 +40,6 @@ export function hipHeight(skeleton: Skeleton): number {
   const rest = restPositions(skeleton.parents, skeleton.offsets); // [J, 3]
   const hips = jointIndex(skeleton, 'Hips', 'hipHeight');
   let minY = Infinity;
-  for (const name of FOOT_JOINTS) minY = Math.min(minY, rest[jointIndex(skeleton, name, 'hipHeight') * 3 + 1]);
+  for (const name of FOOT_JOINT_NAMES) minY = Math.min(minY, rest[jointIndex(skeleton, name, 'hipHeight') * 3 + 1]);
   return rest[hips * 3 + 1] - minY;
 }

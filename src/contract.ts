@@ -1,0 +1,61 @@
+/**
+ * The shared contract of the TypeScript library and the Python package, read from `contract/canonical.json`
+ * (the canonical skeleton) and `contract/protocol.json` (feature blocks, evaluation protocol). This is the only
+ * TypeScript module that reads them; training/contract.py is the only Python one. Every other module imports
+ * these names from here.
+ */
+import canonical from '../contract/canonical.json' with { type: 'json' };
+import protocol from '../contract/protocol.json' with { type: 'json' };
+
+/** One named block of channels in the network's per-frame input or output vector. */
+export interface FeatureBlock {
+  /** Block name (`p`, `q`, `r`, `s`). */
+  name: string;
+  /** Channels per frame. */
+  size: number;
+}
+
+/** The 22 canonical joint names, in index order. */
+export const CANONICAL_JOINTS: readonly string[] = canonical.joints;
+/** Parent index of each canonical joint `[J]` (-1 for the root, Hips). */
+export const CANONICAL_PARENTS: Int32Array = Int32Array.from(canonical.parents);
+/** Number of canonical joints (22). */
+export const JOINT_COUNT: number = CANONICAL_JOINTS.length;
+if (JOINT_COUNT !== protocol.jointCount) {
+  throw new Error(`contract: canonical.json has ${JOINT_COUNT} joints, protocol.json's jointCount is ${protocol.jointCount}`);
+}
+
+/** Unit direction of each joint's offset in the canonical T-pose (null for the root). */
+export const BONE_DIRECTIONS: readonly ([number, number, number] | null)[] =
+  canonical.boneDirections as unknown as ([number, number, number] | null)[];
+/** Direction a leaf joint's own segment points in the canonical T-pose. */
+export const LEAF_DIRECTIONS: Readonly<Record<string, [number, number, number]>> =
+  canonical.leafDirections as unknown as Record<string, [number, number, number]>;
+
+/** Joint names whose rest offset lengths add up to the height H(s). */
+export const HEIGHT_JOINTS: readonly string[] = canonical.heightJoints;
+/** The foot and toe joints of each side. */
+export const FOOT_JOINTS: Readonly<{ left: readonly string[]; right: readonly string[] }> = canonical.footJoints;
+/** The four foot and toe joints in the order of contact arrays `[F, 4]`: LeftFoot, LeftToeBase, RightFoot, RightToeBase. */
+export const FOOT_JOINT_NAMES: readonly string[] = [...canonical.footJoints.left, ...canonical.footJoints.right];
+
+/** The network's input blocks per frame, in order: p (3J), q (4J), r (3), s (3J). */
+export const INPUT_BLOCKS: readonly FeatureBlock[] = protocol.features.inputBlocks;
+/** The network's output blocks per frame, in order: q (4J), r (3). */
+export const OUTPUT_BLOCKS: readonly FeatureBlock[] = protocol.features.outputBlocks;
+
+const E = protocol.evaluation;
+/** Frames per window of MSE_h "short". */
+export const SHORT_WINDOW: number = E.shortWindow;
+/** The shortest tail window MSE_h "short" keeps (frames); a shorter tail is dropped. */
+export const SHORT_MIN_TAIL: number = E.shortMinTail;
+/** The floor of a clip: this percentile (sorted, index floor(q (F - 1))) of a foot joint's y over the clip. */
+export const FLOOR_PERCENTILE: number = E.floorPercentile;
+/** Foot contact: joint speed below this many heights per second ... */
+export const CONTACT_SPEED: number = E.contactSpeed;
+/** ... and its height above the joint's floor below this many heights. */
+export const CONTACT_HEIGHT: number = E.contactHeight;
+/** A contacting joint further than this below the target floor counts in `foot_below_floor_frac` (cm). */
+export const BELOW_FLOOR_TOLERANCE_CM: number = E.belowFloorToleranceCm;
+/** The scales s of the uniform-scale error (target = source skeleton x s). */
+export const UNIFORM_SCALES: readonly number[] = E.uniformScales;

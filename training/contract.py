@@ -1,0 +1,58 @@
+"""The shared contract of the Python package and the TypeScript library: ``contract/canonical.json`` (the
+canonical skeleton) and ``contract/protocol.json`` (feature blocks, evaluation protocol).
+
+This is the only Python module that reads them (src/contract.ts is the only TypeScript one); every other module
+imports these names from here. Lengths are in cm, heights are H(s) (docs/ARCHITECTURE.md).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+#: The folder holding canonical.json and protocol.json.
+CONTRACT_DIR = Path(__file__).resolve().parents[1] / "contract"
+CANONICAL_PATH = CONTRACT_DIR / "canonical.json"
+PROTOCOL_PATH = CONTRACT_DIR / "protocol.json"
+
+#: The parsed canonical.json (do not mutate).
+CANONICAL: dict = json.loads(CANONICAL_PATH.read_text(encoding="utf-8"))
+#: The parsed protocol.json (do not mutate).
+PROTOCOL: dict = json.loads(PROTOCOL_PATH.read_text(encoding="utf-8"))
+
+#: The 22 canonical joint names in index order, and each one's parent index (-1 for the root).
+JOINTS: list[str] = list(CANONICAL["joints"])
+PARENTS: list[int] = [int(p) for p in CANONICAL["parents"]]
+NUM_JOINTS: int = len(JOINTS)
+if NUM_JOINTS != int(PROTOCOL["jointCount"]):
+    raise ValueError(f"contract: canonical.json has {NUM_JOINTS} joints, protocol.json's jointCount is "
+                     f"{PROTOCOL['jointCount']}")
+#: Joints whose rest offset lengths add up to the height H(s).
+HEIGHT_JOINTS: list[str] = list(CANONICAL["heightJoints"])
+#: The four foot and toe joints in the order of contact arrays ``[F, 4]``: left foot, left toe, right foot, right toe.
+FOOT_JOINTS: list[str] = [*CANONICAL["footJoints"]["left"], *CANONICAL["footJoints"]["right"]]
+
+#: The network's per-frame input blocks ``(name, channels)`` in order (p, q, r, s), and its output blocks (q, r).
+INPUT_BLOCKS: list[tuple[str, int]] = [(b["name"], int(b["size"])) for b in PROTOCOL["features"]["inputBlocks"]]
+OUTPUT_BLOCKS: list[tuple[str, int]] = [(b["name"], int(b["size"])) for b in PROTOCOL["features"]["outputBlocks"]]
+
+_E = PROTOCOL["evaluation"]
+#: Frames per window of MSE_h "short", and the shortest tail window kept.
+SHORT_WINDOW: int = int(_E["shortWindow"])
+SHORT_MIN_TAIL: int = int(_E["shortMinTail"])
+#: A clip's floor: this percentile (sorted, index floor(q (F - 1))) of a foot joint's y over the clip.
+FLOOR_PERCENTILE: float = float(_E["floorPercentile"])
+#: Foot contact: speed below this many heights per second ...
+CONTACT_SPEED: float = float(_E["contactSpeed"])
+#: ... and height less than this many heights above the joint's floor (FLOOR_PERCENTILE of its y).
+CONTACT_HEIGHT: float = float(_E["contactHeight"])
+#: A contacting joint further than this below the target floor counts in ``footBelowFloorFrac`` (cm).
+BELOW_FLOOR_TOLERANCE_CM: float = float(_E["belowFloorToleranceCm"])
+#: The uniform scales of the uniform-scale error.
+UNIFORM_SCALES: tuple[float, ...] = tuple(float(s) for s in _E["uniformScales"])
+
+__all__ = [
+    "CONTRACT_DIR", "CANONICAL_PATH", "PROTOCOL_PATH", "CANONICAL", "PROTOCOL", "JOINTS", "PARENTS", "NUM_JOINTS",
+    "HEIGHT_JOINTS", "FOOT_JOINTS", "INPUT_BLOCKS", "OUTPUT_BLOCKS", "SHORT_WINDOW", "SHORT_MIN_TAIL",
+    "FLOOR_PERCENTILE", "CONTACT_SPEED", "CONTACT_HEIGHT", "BELOW_FLOOR_TOLERANCE_CM", "UNIFORM_SCALES",
+]
