@@ -264,7 +264,8 @@ def _qmul_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class MotionDataset:
     """Windows of prepared clips with source/target skeletons.
 
-    ``MotionDataset(data_dir, data_config, pad_left=40, pad_right=40, fps=30, split="train")``; ``clips`` may
+    ``MotionDataset(data_dir, data_config, pad_left, pad_right, fps=30, split="train")`` with the generator's
+    ``pad_left``/``pad_right`` (its receptive field; required); ``clips`` may
     be given instead of ``data_dir``. ``split`` is "train" (training segments, augmentation on) or "val"
     (validation motion + unseen-skeleton motion, no yaw/scale augmentation; targets as in the module doc).
     ``sample_batch(batch_size, rng)`` -> dict of torch tensors:
@@ -277,14 +278,16 @@ class MotionDataset:
         self,
         data_dir: str | None = None,
         data_config: dict | None = None,
-        pad_left: int = 40,
-        pad_right: int = 40,
+        pad_left: int | None = None,
+        pad_right: int | None = None,
         fps: float = 30.0,
         split: str = "train",
         clips: list[Clip] | None = None,
     ):
         self.cfg = _merged(data_config)
         self.window = int(self.cfg["window"])
+        if pad_left is None or pad_right is None:
+            raise TypeError("MotionDataset: pad_left and pad_right are required (the generator's pad_left, pad_right)")
         self.pad_left, self.pad_right = int(pad_left), int(pad_right)
         self.fps = float(fps)
         if clips is None:

@@ -44,8 +44,8 @@ DEFAULT_DATA = REPO / "training" / "data" / "prepared"
 class _Runner:
     """A generator: normalised, padded ``[1, T + pad_left + pad_right, 223]`` -> ``[1, T, 91]``."""
 
-    pad_left = 40
-    pad_right = 40
+    pad_left: int  # input frames before / after the outputs: the model's (receptive field - 1) split
+    pad_right: int
     mean: np.ndarray
     std: np.ndarray
     #: per-channel clamp limits of the normalised input (training/features.py ``clip_limits``)
@@ -86,8 +86,7 @@ class TorchRunner(_Runner):
         self.mean = np.asarray(norm["mean"], np.float64)
         self.std = np.asarray(norm["std"], np.float64)
         self.clip = clip_limits()
-        self.pad_left = int(getattr(gen, "pad_left", 40))
-        self.pad_right = int(getattr(gen, "pad_right", 40))
+        self.pad_left, self.pad_right = int(gen.pad_left), int(gen.pad_right)
         self.fps = float(config.get("fps", config.get("data", {}).get("fps", 30.0)) or 30.0)
         self.name = f"checkpoint {Path(checkpoint).name}"
         self.steps = int((config.get("_checkpoint") or {}).get("step", 0)) or None

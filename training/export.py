@@ -56,8 +56,7 @@ def _graph_module(folded):
             self.expand, self.blocks, self.extra, self.head = g.expand, g.blocks, g.extra, g.head
             self.causal = bool(getattr(g, "causal", False))
             self.input_skip = bool(getattr(g, "input_skip", False))
-            self.pl = int(getattr(g, "pad_left", 40))
-            self.pr = int(getattr(g, "pad_right", 40))
+            self.pl, self.pr = int(g.pad_left), int(g.pad_right)  # the model's own receptive field
             if self.input_skip:
                 from .features import SLICES
 
@@ -105,8 +104,7 @@ def export_onnx(generator, path: Path, opset: int = OPSET, lengths=(1, 37), batc
     gen = generator.eval().float().cpu()
     folded = export_generator(gen)
     graph = _graph_module(folded).eval()
-    pl = int(getattr(gen, "pad_left", 40))
-    pr = int(getattr(gen, "pad_right", 40))
+    pl, pr = int(gen.pad_left), int(gen.pad_right)
     C = int(gen.expand.conv.in_channels) if hasattr(gen, "expand") else 223
     g = torch.Generator().manual_seed(seed)
     inputs = [torch.randn(n, t + pl + pr, C, generator=g) for n, t in zip(batches, lengths)]
@@ -492,9 +490,10 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
 PARITY = {"N": 1, "T": 20, "A": 0.37, "B": 0.11, "C": 0.5, "D": 0.25, "E": 0.013}
 
 
-def parity_input(N: int, T: int, A: float, B: float, C: float, D: float, E: float, pad_left: int = 40,
-                 pad_right: int = 40, channels: int = 223) -> np.ndarray:
-    """The deterministic parity input (the same formula as tests/fixtures/make_tiny_model.py), float32 NTC."""
+def parity_input(N: int, T: int, A: float, B: float, C: float, D: float, E: float, pad_left: int,
+                 pad_right: int, channels: int = 223) -> np.ndarray:
+    """The deterministic parity input (the same formula as tests/fixtures/make_tiny_model.py), float32
+    ``[N, T + pad_left + pad_right, channels]``; the pads are the model's (``gen.pad_left``, model.json)."""
     n = np.arange(N, dtype=np.float64)[:, None, None]
     t = np.arange(T + pad_left + pad_right, dtype=np.float64)[None, :, None]
     c = np.arange(channels, dtype=np.float64)[None, None, :]
@@ -506,7 +505,7 @@ def write_parity(gen, dest: Path) -> None:
     TypeScript suite can check the shipped ONNX graph under onnxruntime-web against torch."""
     import torch
 
-    pl, pr = int(getattr(gen, "pad_left", 40)), int(getattr(gen, "pad_right", 40))
+    pl, pr = int(gen.pad_left), int(gen.pad_right)
     x = parity_input(**PARITY, pad_left=pl, pad_right=pr)
     with torch.no_grad():
         y = gen.eval().float().cpu()(torch.from_numpy(x)).numpy()

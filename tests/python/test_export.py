@@ -177,7 +177,8 @@ def test_export_writes_torch_parity_vectors(tmp_path):
     d = export_model(ckpt, "p", tmp_path / "models", sources=_sources(tmp_path), prepared=tmp_path / "none", quiet=True)
     doc = json.loads((d / "parity.json").read_text())
     assert doc["input"] == PARITY and doc["outputShape"] == [1, PARITY["T"], 91]
-    x = parity_input(**PARITY)
+    meta = json.loads((d / "model.json").read_text())
+    x = parity_input(**PARITY, pad_left=meta["padLeft"], pad_right=meta["padRight"])
     assert list(x.shape) == doc["inputShape"]
     (y,) = ort.InferenceSession(str(d / "model.onnx"), providers=["CPUExecutionProvider"]).run(["y"], {"x": x})
     ref = np.asarray(doc["output"], dtype=np.float32).reshape(y.shape)

@@ -115,7 +115,7 @@ def test_renormalise_rewrites_model_json_and_the_graph_consistently(tmp_path):
     assert parity["reference"] == "onnxruntime"
     from training.export import PARITY, parity_input
 
-    x = parity_input(**PARITY)
+    x = parity_input(**PARITY, pad_left=new["padLeft"], pad_right=new["padRight"])
     y = ort.InferenceSession(str(tmp_path / "model.onnx"), providers=["CPUExecutionProvider"]).run(["y"], {"x": x})[0]
     assert np.allclose(np.asarray(parity["output"]), y.reshape(-1))
     card = (tmp_path / "MODEL_CARD.md").read_text()
