@@ -115,15 +115,16 @@ describe.skipIf(chromiumMissing).each(runs)('character target ($name)', (run) =>
     // The mesh is drawn: hiding it changes many pixels of the view.
     const style = await rec.page.addStyleTag({ content: '.legend, .topview, .view-tools { visibility: hidden !important; }' });
     await rec.page.waitForTimeout(300);
-    const shown = await rec.page.locator('#view').screenshot({ path: path.join(RESULTS, `character-${run.name}.png`) });
+    // SwiftShader on a loaded 2-core machine can take seconds a frame: give the screenshots time.
+    const shown = await rec.page.locator('#view').screenshot({ path: path.join(RESULTS, `character-${run.name}.png`), timeout: 120_000 });
     await rec.page.evaluate(() => window.__tdcn.setCharacterVisible(false));
     await rec.page.waitForTimeout(300);
-    const hidden = await rec.page.locator('#view').screenshot();
+    const hidden = await rec.page.locator('#view').screenshot({ timeout: 120_000 });
     await rec.page.evaluate(() => window.__tdcn.setCharacterVisible(true));
     await style.evaluate((el) => (el as HTMLElement).remove());
     const changed = await changedPixels(rec.page, shown, hidden);
     expect(changed).toBeGreaterThan(1500);
-    await rec.page.screenshot({ path: path.join(RESULTS, `character-page-${run.name}.png`) });
+    await rec.page.screenshot({ path: path.join(RESULTS, `character-page-${run.name}.png`), timeout: 120_000 });
     await rec.page.click('#play');
     expect(rec.errors).toEqual([]);
   }, 300_000);
