@@ -9,7 +9,7 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, forwardKinematics, gltfNodeTracks, importBvh, lockFeet,
+  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, gltfNodeTracks, importBvh, lockFeet, motionPositions,
   presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
   type CanonicalRig, type ImportedClip, type MappingOverride, type Motion,
 } from '../src/index.js';
@@ -160,9 +160,7 @@ function guard(title: string, fn: () => void): void {
 // ------------------------------------------------------------------------------------------- loading
 
 function pose(motion: Motion): PosedClip {
-  const s = motion.skeleton;
-  const { positions } = forwardKinematics(s.parents, s.offsets, motion.rotations, motion.rootPositions, motion.translations);
-  return { skeleton: s, positions, frameCount: motion.frameCount };
+  return { skeleton: motion.skeleton, positions: motionPositions(motion), frameCount: motion.frameCount };
 }
 
 function setSourceText(text: string, fileName: string, override: MappingOverride = {}): void {

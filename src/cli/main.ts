@@ -21,8 +21,8 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, MappingError, NonFiniteError, TARGET_PRESETS, addAnimationToGltf,
-  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, forwardKinematics, height, hipHeight, importBvh, JOINT_COUNT,
-  loadBundle, lockFeet, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
+  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importBvh, JOINT_COUNT,
+  loadBundle, lockFeet, motionPositions, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
   type Units, type UnitsChoice,
 } from '../index.js';
 
@@ -231,9 +231,8 @@ function canonicalJointPositions(imp: ImportedClip): Float32Array {
   const { clip, rig, fileMotion } = imp;
   const F = clip.frameCount;
   const nJ = fileMotion.skeleton.names.length;
-  const fileFk = forwardKinematics(fileMotion.skeleton.parents, fileMotion.skeleton.offsets, fileMotion.rotations,
-    fileMotion.rootPositions, fileMotion.translations).positions;
-  const canonFk = forwardKinematics(clip.skeleton.parents, clip.skeleton.offsets, clip.rotations, clip.rootPositions).positions;
+  const fileFk = motionPositions(fileMotion);
+  const canonFk = motionPositions(clip); // a canonical clip has no per-joint translations
   const out = new Float32Array(F * J * 3);
   for (let f = 0; f < F; f++) {
     for (let c = 0; c < J; c++) {

@@ -7,9 +7,6 @@ import {
   SHORT_MIN_TAIL, SHORT_WINDOW,
 } from '../contract.js';
 
-// The protocol constants live in contract/protocol.json; the metrics re-export them for their callers.
-export { BELOW_FLOOR_TOLERANCE_CM, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW };
-
 function checkSame(a: Float32Array, b: Float32Array, what: string): void {
   if (a.length !== b.length) throw new Error(`${what}: arrays differ in length (${a.length} vs ${b.length})`);
 }
