@@ -234,6 +234,9 @@ interface OpenJoint { index: number; line: number; hasOffset: boolean; hasChanne
  * and `Frames:`/`Frame Time:` with or without a space before the number. Each frame must be on its own line.
  * Well-formed frame lines beyond the declared `Frames:` count are ignored and reported in `warnings`.
  *
+ * The steps: {@link readHierarchyKeyword}, {@link readHierarchy} (the joints), {@link readMotionHeader}
+ * (`Frames:`, `Frame Time:`), {@link readFrames} (the values) and {@link readExtraFrameLines}.
+ *
  * @param text the whole file
  * @param options `fileName` for error messages
  * @returns the hierarchy and the raw values (file units, degrees), row-major `[frameCount, channelCount]`
@@ -241,11 +244,22 @@ interface OpenJoint { index: number; line: number; hasOffset: boolean; hasChanne
  *   `<file>:<line>: <what was expected/found>`
  */
 export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
-  const fileName = options.fileName ?? '<input>';
-  const sc: Scanner = new Scanner(text, fileName);
-  const num = new Float64Array(1);
-  const maxJoints = options.maxJoints ?? MAX_BVH_JOINTS;
+  const sc: Scanner = new Scanner(text, options.fileName ?? '<input>');
+  readHierarchyKeyword(sc, text);
+  const { joints, channelCount } = readHierarchy(sc, options.maxJoints ?? MAX_BVH_JOINTS);
+  const { frameCount, frameTime, line } = readMotionHeader(sc, options.maxFrames ?? MAX_BVH_FRAMES);
+  if (channelCount === 0) sc.fail(line, 'the hierarchy has no CHANNELS, so there is no motion to read');
+  const values = readFrames(sc, frameCount, channelCount, joints);
+  const extra = readExtraFrameLines(sc, frameCount, channelCount);
+  const file: BvhFile = { joints, frameCount, frameTime, channelCount, values };
+  if (extra > 0) {
+    file.warnings = [`${sc.fileName}: ${extra} frame line(s) after the ${frameCount} declared by "Frames:" were ignored`];
+  }
+  return file;
+}
 
+/** Reads the first token, which must be `HIERARCHY` (a UTF-16 text read as 8-bit gets its own message). */
+function readHierarchyKeyword(sc: Scanner, text: string): void {
   const first = sc.token();
   if (first === null) sc.fail(1, 'empty file: expected "HIERARCHY"');
   if (looksUtf16(text)) {
@@ -254,28 +268,85 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   if (first.text.toUpperCase() !== 'HIERARCHY') {
     sc.fail(first.line, `not a BVH file: expected "HIERARCHY", found ${show(first.text)}`);
   }
+}
 
+/** Scratch output of {@link parseNumber} for the header's numbers. */
+const HEADER_NUM = new Float64Array(1);
+
+/** Reads one number token for `what` (a header value, an OFFSET component); returns it. */
+function readNumber(sc: Scanner, what: string): number {
+  const t = sc.token();
+  if (t === null) sc.fail(sc.line, `unexpected end of file: expected a number for ${what}`);
+  if (t.text === '{' || t.text === '}') sc.fail(t.line, `expected a number for ${what}, found ${show(t.text)}`);
+  const k = parseNumber(t.text, 0, t.text.length, HEADER_NUM);
+  if (k === NumKind.Ok) return HEADER_NUM[0];
+  if (k === NumKind.NaN) sc.fail(t.line, `NaN value ${show(t.text)} for ${what}`);
+  if (k === NumKind.Infinite) sc.fail(t.line, `infinite or out-of-range value ${show(t.text)} for ${what}`);
+  return sc.fail(t.line, `expected a number for ${what}, found ${show(t.text)}`);
+}
+
+/** Reads the three numbers after an OFFSET keyword; returns them (file units). */
+function readOffset(sc: Scanner, what: string): [number, number, number] {
+  return [readNumber(sc, `the OFFSET of ${what}`), readNumber(sc, `the OFFSET of ${what}`), readNumber(sc, `the OFFSET of ${what}`)];
+}
+
+/** Reads the rest of a `CHANNELS n name...` line of `joint`; returns the channel names in file order. */
+function readChannels(sc: Scanner, keywordLine: number, joint: BvhJoint): ChannelName[] {
+  const ct = sc.tokenOnLine();
+  if (ct === null) sc.fail(keywordLine, `expected the channel count after CHANNELS in joint ${show(joint.name)}`);
+  if (!/^\+?\d{1,3}$/.test(ct.text)) {
+    sc.fail(ct.line, `expected the channel count after CHANNELS, found ${show(ct.text)}`);
+  }
+  const declared = parseInt(ct.text, 10);
+  const chans: ChannelName[] = [];
+  for (let nt = sc.tokenOnLine(); nt !== null; nt = sc.tokenOnLine()) {
+    const ch = CHANNEL_NAMES[nt.text.toLowerCase()];
+    if (ch === undefined) {
+      sc.fail(nt.line, `unknown channel name ${show(nt.text)} in joint ${show(joint.name)} ` +
+        '(expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)');
+    }
+    if (chans.includes(ch)) sc.fail(nt.line, `channel ${ch} listed twice in joint ${show(joint.name)}`);
+    chans.push(ch);
+  }
+  if (chans.length !== declared) {
+    sc.fail(keywordLine, `CHANNELS count mismatch in joint ${show(joint.name)}: ` +
+      `declares ${declared} channels but lists ${chans.length}`);
+  }
+  return chans;
+}
+
+/** Reads an `End Site { OFFSET x y z }` block of `joint` after its `End` keyword; returns the offset. */
+function readEndSite(sc: Scanner, keywordLine: number, joint: BvhJoint): [number, number, number] {
+  const site = sc.tokenOnLine();
+  if (site === null || site.text.toUpperCase() !== 'SITE') {
+    sc.fail(keywordLine, `expected "End Site", found ${show('End' + (site ? ' ' + site.text : ''))}`);
+  }
+  // Some exporters name their end sites ("End Site Head_end"); the name is not kept.
+  const rest = sc.restOfLine();
+  if (!rest.endsWith('{')) {
+    const b = sc.token();
+    if (b === null) sc.fail(sc.line, 'unexpected end of file: expected "{" after "End Site"');
+    if (b.text !== '{') sc.fail(b.line, `expected "{" after "End Site", found ${show(b.text)}`);
+  }
+  const o = sc.token();
+  if (o === null) sc.fail(sc.line, 'unexpected end of file in an End Site: expected OFFSET');
+  if (o.text.toUpperCase() !== 'OFFSET') sc.fail(o.line, `expected OFFSET in End Site, found ${show(o.text)}`);
+  const offset = readOffset(sc, `an End Site of ${show(joint.name)}`);
+  const c = sc.token();
+  if (c === null) sc.fail(sc.line, 'unexpected end of file: expected "}" closing the End Site');
+  if (c.text !== '}') sc.fail(c.line, `expected "}" closing the End Site of ${show(joint.name)}, found ${show(c.text)}`);
+  return offset;
+}
+
+/**
+ * Reads `ROOT` and every joint block, iteratively (deeply nested fuzzed files must not overflow the call
+ * stack), up to the last closing brace; returns the joints in file order and the number of channels per frame.
+ */
+function readHierarchy(sc: Scanner, maxJoints: number): { joints: BvhJoint[]; channelCount: number } {
   const joints: BvhJoint[] = [];
   const nameLine = new Map<string, number>();
   const stack: OpenJoint[] = [];
   let channelStart = 0;
-
-  const readNumber = (what: string): number => {
-    const t = sc.token();
-    if (t === null) sc.fail(sc.line, `unexpected end of file: expected a number for ${what}`);
-    if (t.text === '{' || t.text === '}') sc.fail(t.line, `expected a number for ${what}, found ${show(t.text)}`);
-    const k = parseNumber(t.text, 0, t.text.length, num);
-    if (k === NumKind.Ok) return num[0];
-    if (k === NumKind.NaN) sc.fail(t.line, `NaN value ${show(t.text)} for ${what}`);
-    if (k === NumKind.Infinite) sc.fail(t.line, `infinite or out-of-range value ${show(t.text)} for ${what}`);
-    return sc.fail(t.line, `expected a number for ${what}, found ${show(t.text)}`);
-  };
-
-  const readOffset = (what: string): [number, number, number] => [
-    readNumber(`the OFFSET of ${what}`),
-    readNumber(`the OFFSET of ${what}`),
-    readNumber(`the OFFSET of ${what}`),
-  ];
 
   /** Reads a joint name and the opening brace after it (which may end the name line), and opens the joint. */
   const openJoint = (keyword: string, kwLine: number, parent: number): void => {
@@ -304,13 +375,11 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
     return `${stack.length} unclosed "{" (innermost: joint ${show(joints[top.index].name)} opened at line ${top.line})`;
   };
 
-  // ROOT
   const rootTok = sc.token();
   if (rootTok === null) sc.fail(sc.line, 'unexpected end of file: expected "ROOT" after "HIERARCHY"');
   if (rootTok.text.toUpperCase() !== 'ROOT') sc.fail(rootTok.line, `expected "ROOT", found ${show(rootTok.text)}`);
   openJoint('ROOT', rootTok.line, -1);
 
-  // Joint blocks, iteratively (deeply nested fuzzed files must not overflow the call stack).
   while (stack.length > 0) {
     const top = stack[stack.length - 1];
     const joint = joints[top.index];
@@ -319,59 +388,22 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
     const kw = t.text.toUpperCase();
     if (kw === 'OFFSET') {
       if (top.hasOffset) sc.fail(t.line, `second OFFSET in joint ${show(joint.name)}`);
-      joint.offset = readOffset(`joint ${show(joint.name)}`);
+      joint.offset = readOffset(sc, `joint ${show(joint.name)}`);
       top.hasOffset = true;
     } else if (kw === 'CHANNELS') {
       if (top.hasChannels) sc.fail(t.line, `second CHANNELS in joint ${show(joint.name)}`);
       if (joints.length - 1 > top.index) {
         sc.fail(t.line, `CHANNELS of joint ${show(joint.name)} must come before its child joints`);
       }
-      const ct = sc.tokenOnLine();
-      if (ct === null) sc.fail(t.line, `expected the channel count after CHANNELS in joint ${show(joint.name)}`);
-      if (!/^\+?\d{1,3}$/.test(ct.text)) {
-        sc.fail(ct.line, `expected the channel count after CHANNELS, found ${show(ct.text)}`);
-      }
-      const declared = parseInt(ct.text, 10);
-      const chans: ChannelName[] = [];
-      for (let nt = sc.tokenOnLine(); nt !== null; nt = sc.tokenOnLine()) {
-        const ch = CHANNEL_NAMES[nt.text.toLowerCase()];
-        if (ch === undefined) {
-          sc.fail(nt.line, `unknown channel name ${show(nt.text)} in joint ${show(joint.name)} ` +
-            '(expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)');
-        }
-        if (chans.includes(ch)) sc.fail(nt.line, `channel ${ch} listed twice in joint ${show(joint.name)}`);
-        chans.push(ch);
-      }
-      if (chans.length !== declared) {
-        sc.fail(t.line, `CHANNELS count mismatch in joint ${show(joint.name)}: ` +
-          `declares ${declared} channels but lists ${chans.length}`);
-      }
-      joint.channels = chans;
+      joint.channels = readChannels(sc, t.line, joint);
       joint.channelStart = channelStart;
-      channelStart += chans.length;
+      channelStart += joint.channels.length;
       top.hasChannels = true;
     } else if (kw === 'JOINT') {
       if (!top.hasOffset) sc.fail(t.line, `joint ${show(joint.name)} has no OFFSET before its first child`);
       openJoint('JOINT', t.line, top.index);
     } else if (kw === 'END') {
-      const site = sc.tokenOnLine();
-      if (site === null || site.text.toUpperCase() !== 'SITE') {
-        sc.fail(t.line, `expected "End Site", found ${show('End' + (site ? ' ' + site.text : ''))}`);
-      }
-      // Some exporters name their end sites ("End Site Head_end"); the name is not kept.
-      const rest = sc.restOfLine();
-      if (!rest.endsWith('{')) {
-        const b = sc.token();
-        if (b === null) sc.fail(sc.line, 'unexpected end of file: expected "{" after "End Site"');
-        if (b.text !== '{') sc.fail(b.line, `expected "{" after "End Site", found ${show(b.text)}`);
-      }
-      const o = sc.token();
-      if (o === null) sc.fail(sc.line, 'unexpected end of file in an End Site: expected OFFSET');
-      if (o.text.toUpperCase() !== 'OFFSET') sc.fail(o.line, `expected OFFSET in End Site, found ${show(o.text)}`);
-      joint.endSites.push(readOffset(`an End Site of ${show(joint.name)}`));
-      const c = sc.token();
-      if (c === null) sc.fail(sc.line, 'unexpected end of file: expected "}" closing the End Site');
-      if (c.text !== '}') sc.fail(c.line, `expected "}" closing the End Site of ${show(joint.name)}, found ${show(c.text)}`);
+      joint.endSites.push(readEndSite(sc, t.line, joint));
     } else if (t.text === '}') {
       if (!top.hasOffset) sc.fail(t.line, `joint ${show(joint.name)} (line ${top.line}) has no OFFSET`);
       stack.pop();
@@ -384,8 +416,14 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
         `found ${show(t.text)}`);
     }
   }
+  return { joints, channelCount: channelStart };
+}
 
-  // MOTION header
+/**
+ * Reads `MOTION`, `Frames: N` and `Frame Time: t`; returns the frame count, the frame time (seconds) and the
+ * line of `Frame Time:` (for messages about what follows).
+ */
+function readMotionHeader(sc: Scanner, maxFrames: number): { frameCount: number; frameTime: number; line: number } {
   const m = sc.token();
   if (m === null) sc.fail(sc.line, 'no motion: the file ends after the hierarchy (expected "MOTION")');
   const mk = m.text.toUpperCase();
@@ -394,9 +432,6 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   if (mk !== 'MOTION') sc.fail(m.line, `expected "MOTION" after the hierarchy, found ${show(m.text)}`);
   sc.restOfLine(); // e.g. "MOTION animation_0" from some exporters
 
-  const channelCount = channelStart;
-
-  // "Frames: N"
   sc.skipSpace();
   if (sc.pos >= sc.n) sc.fail(sc.line, 'no motion: expected "Frames:" after MOTION');
   const framesLine = sc.line;
@@ -409,32 +444,24 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   const frameCount = Number(fm[1].replace('+', ''));
   if (frameCount === 0) sc.fail(framesLine, 'no motion: "Frames: 0"');
   if (!Number.isSafeInteger(frameCount)) sc.fail(framesLine, `frame count ${show(fm[1])} is too large`);
-  const maxFrames = options.maxFrames ?? MAX_BVH_FRAMES;
   if (frameCount > maxFrames) {
     sc.fail(framesLine, `"Frames: ${frameCount}" is above the limit of ${maxFrames} frames per clip; split the clip ` +
       '(or, in the library, pass a larger maxFrames to parseBvh)');
   }
 
-  // "Frame Time: t"
   sc.skipSpace();
   if (sc.pos >= sc.n) sc.fail(sc.line, 'unexpected end of file: expected "Frame Time:"');
   const ftLine = sc.line;
   const ftText = sc.restOfLine();
   const tm = /^frame\s*time\s*:?\s*(\S*)\s*$/i.exec(ftText);
   if (!tm) sc.fail(ftLine, `expected "Frame Time: <seconds>", found ${show(ftText)}`);
+  const num = new Float64Array(1);
   const ftk = tm[1].length ? parseNumber(tm[1], 0, tm[1].length, num) : NumKind.NotNumber;
   if (ftk !== NumKind.Ok) sc.fail(ftLine, `expected a number of seconds after "Frame Time:", found ${show(tm[1])}`);
   const frameTime = num[0];
   if (!(frameTime > 0)) sc.fail(ftLine, `frame time must be greater than 0, found ${show(tm[1])}`);
   if (!Number.isFinite(1 / frameTime)) sc.fail(ftLine, `frame time ${show(tm[1])} is too small (infinite frame rate)`);
-
-  if (channelCount === 0) sc.fail(ftLine, 'the hierarchy has no CHANNELS, so there is no motion to read');
-
-  const warnings: string[] = [];
-  const values = readFrames(sc, frameCount, channelCount, joints, warnings);
-  const file: BvhFile = { joints, frameCount, frameTime, channelCount, values };
-  if (warnings.length > 0) file.warnings = warnings;
-  return file;
+  return { frameCount, frameTime, line: ftLine };
 }
 
 /**
@@ -459,11 +486,17 @@ function describeChannel(joints: BvhJoint[], i: number): string {
   return '?';
 }
 
+/** The first position at or after `p` that is not a blank (space, tab, ...) on the current line. */
+function skipBlanksAt(s: string, p: number, n: number): number {
+  while (p < n && isBlank(s.charCodeAt(p))) p++;
+  return p;
+}
+
 /**
- * The MOTION data: `frameCount` lines of `channelCount` numbers each (blank lines between frames are skipped).
- * Hot loop: char codes only, no substrings unless a token fails to parse.
+ * Reads the declared frames: `F` lines of `C` numbers each (blank lines between frames are skipped); returns
+ * the values, row-major `[F, C]`. Hot loop: char codes only, no substrings unless a token fails to parse.
  */
-function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[], warnings: string[]): Float64Array {
+function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[]): Float64Array {
   const s = sc.s, n = sc.n;
   // Each value needs at least two characters (a digit and a separator), so a declared size beyond that is a
   // truncated file; cap the allocation so a corrupt "Frames:" cannot exhaust memory before we can say so.
@@ -552,9 +585,24 @@ function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[], warni
     }
     if (p < n) { p += s.charCodeAt(p) === CH_CR && s.charCodeAt(p + 1) === CH_NL ? 2 : 1; line++; }
   }
-  // After the declared frames: real files sometimes carry more frame lines than "Frames:" says (Boxing_Toes.bvh
-  // from assimp has 3070 for "Frames: 3069"). The header is followed, as three.js does, and the extra lines are
-  // counted into a warning, but they must still be well-formed frame lines: anything else is an error.
+  sc.pos = p; sc.line = line;
+  if (cap < declared) {
+    // Unreachable in practice (a short frame throws first), kept as a guard for the capped allocation.
+    throw new BvhError(sc.fileName, line, `truncated motion: fewer values than Frames x channels (${F} x ${C})`);
+  }
+  return values;
+}
+
+/**
+ * Reads what follows the declared frames; returns how many frame lines it found. Real files sometimes carry
+ * more frame lines than "Frames:" says (Boxing_Toes.bvh from assimp has 3070 for "Frames: 3069"). The header
+ * is followed, as three.js does, and the extra lines are counted into a warning, but they must still be
+ * well-formed frame lines of `C` numbers: anything else is an error.
+ */
+function readExtraFrameLines(sc: Scanner, F: number, C: number): number {
+  const s = sc.s, n = sc.n;
+  const num = new Float64Array(1);
+  let p = sc.pos, line = sc.line;
   let extra = 0;
   for (;;) {
     while (p < n) {
@@ -567,10 +615,8 @@ function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[], warni
     if (p >= n) break;
     let k = 0;
     for (;;) {
-      while (p < n && isBlank(s.charCodeAt(p))) p++;
-      if (p >= n) break;
-      const c0 = s.charCodeAt(p);
-      if (c0 === CH_NL || c0 === CH_CR) break;
+      p = skipBlanksAt(s, p, n);
+      if (p >= n || s.charCodeAt(p) === CH_NL || s.charCodeAt(p) === CH_CR) break;
       const start = p;
       while (p < n && !isSpace(s.charCodeAt(p))) p++;
       if (parseNumber(s, start, p, num) !== NumKind.Ok || ++k > C) {
@@ -584,13 +630,6 @@ function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[], warni
     }
     extra++;
   }
-  if (extra > 0) {
-    warnings.push(`${sc.fileName}: ${extra} frame line(s) after the ${F} declared by "Frames:" were ignored`);
-  }
   sc.pos = p; sc.line = line;
-  if (cap < declared) {
-    // Unreachable in practice (the loop above throws first), kept as a guard for the capped allocation.
-    throw new BvhError(sc.fileName, line, `truncated motion: fewer values than Frames x channels (${F} x ${C})`);
-  }
-  return values;
+  return extra;
 }
