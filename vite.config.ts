@@ -7,55 +7,12 @@
  * variants the bundled code names). COOP/COEP headers make the page cross-origin isolated in dev and
  * preview, so multi-threaded WASM can run there; without them (a plain static server) it runs one thread.
  */
-import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { defineConfig, type Plugin, type Connect } from 'vite';
-import { ORT_DIST, ORT_FILE, ortFiles } from './scripts/copy-ort.mjs';
+import { defineConfig } from 'vite';
+import { isolation, onnxRuntimeFiles } from './vite-plugin-ort.js';
 
 const root = path.dirname(fileURLToPath(import.meta.url));
-
-const isolation = {
-  'Cross-Origin-Opener-Policy': 'same-origin',
-  'Cross-Origin-Embedder-Policy': 'require-corp',
-};
-
-/** Serve `…/ort/<runtime file>` from node_modules (dev) and emit the referenced ones into the build. */
-function onnxRuntimeFiles(): Plugin {
-  const middleware: Connect.NextHandleFunction = (req, res, next) => {
-    const pathname = (req.url ?? '').split('?')[0];
-    const m = /\/ort\/([^/]+)$/.exec(pathname);
-    if (!m || !ORT_FILE.test(m[1])) return next();
-    const file = path.join(ORT_DIST, m[1]);
-    res.setHeader('Content-Type', m[1].endsWith('.wasm') ? 'application/wasm' : 'text/javascript');
-    res.setHeader('Cross-Origin-Resource-Policy', 'same-origin');
-    // The threaded runtime starts workers from the .mjs: under COEP a worker script needs the headers too.
-    for (const [k, v] of Object.entries(isolation)) res.setHeader(k, v);
-    res.end(readFileSync(file));
-  };
-  return {
-    name: 'tdcn-onnxruntime-files',
-    configureServer(server) { server.middlewares.use(middleware); },
-    generateBundle(_options, bundle) {
-      // The runtime variants the bundled onnxruntime-web code loads (by file name).
-      const wanted = new Set<string>();
-      for (const out of Object.values(bundle)) {
-        // Worker bundles arrive here as assets holding their code.
-        const code = out.type === 'chunk' ? out.code : typeof out.source === 'string' ? out.source : '';
-        for (const m of code.matchAll(/ort-wasm-simd-threaded(?:\.[a-z]+)?\.(?:wasm|mjs)/g)) wanted.add(m[0]);
-      }
-      // Vite may also have emitted hashed copies of the .wasm it saw referenced via import.meta.url;
-      // the page loads them from ort/ (wasmPaths), so drop the duplicates.
-      for (const [name, asset] of Object.entries(bundle)) {
-        if (asset.type === 'asset' && /ort-wasm-simd-threaded.*\.wasm$/.test(name)) delete bundle[name];
-      }
-      const files = ortFiles().filter((f) => wanted.has(f));
-      for (const f of files.length ? files : ortFiles(['jsep'])) {
-        this.emitFile({ type: 'asset', fileName: `ort/${f}`, source: readFileSync(path.join(ORT_DIST, f)) });
-      }
-    },
-  };
-}
 
 export default defineConfig({
   root: path.join(root, 'web'),
