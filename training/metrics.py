@@ -14,20 +14,20 @@ Definitions
 (docs/ARCHITECTURE.md, "Metric definitions", is the contract; src/metrics/index.ts is the TypeScript side.)
 - ``mse_h(p, p_ref, H)``: translate ``p`` so that its first-frame root equals ``p_ref``'s, then the mean over
   frames and joints of ``||p - p_ref||^2 / H`` (cm^2 / cm = cm). ``mse_h_short``: the same on consecutive
-  non-overlapping 120-frame windows (each aligned at its own first frame; a shorter tail window is kept if it
-  has >= 30 frames, else dropped; a clip shorter than 120 frames is one window), averaged over windows.
+  non-overlapping SHORT_WINDOW-frame windows (each aligned at its own first frame; a shorter tail window is kept if
+  it has >= SHORT_MIN_TAIL frames, else dropped; a shorter clip is one window), averaged over windows.
   ``long``: the whole clip as one window.
 - Foot contact (``foot_contacts``, ``[F, 4]``) of each foot joint (LeftFoot, LeftToeBase, RightFoot,
   RightToeBase) at frame t: speed (central difference ``||p[t + 1] - p[t - 1]|| * fps / 2``, one-sided at the
-  ends) divided by H(source) below ``CONTACT_SPEED = 0.3`` per second, and height above the clip's floor for that
-  joint (the 5th percentile of its y over the clip: sorted, index ``floor(0.05 (F - 1))``) below
-  ``CONTACT_HEIGHT = 0.06`` H(source).
+  ends) divided by H(source) below ``CONTACT_SPEED`` per second, and height above the clip's floor for that
+  joint (the FLOOR_PERCENTILE q of its y over the clip: sorted, index ``floor(q (F - 1))``) below
+  ``CONTACT_HEIGHT`` H(source). The numbers are the contract's (contract/protocol.json).
 - ``foot_skate(target_positions, source_contacts, fps, H_target)``: the mean over every (joint, t) where the
   *source's* same joint is in contact of the target joint's horizontal (x, z) speed (central difference, as
   above), in cm/s and in heights/s (divided by H(target)); 0 with ``contactFrames`` 0 when the source has no
   contact.
 - ``floor_height(positions)``: a clip's floor (cm), the FLOOR_PERCENTILE of the per-frame lowest foot or toe joint
-  y (sorted, index ``floor(0.05 (F - 1))``). ``target_floor`` = the source's floor times the hip-height ratio
+  y (sorted, index ``floor(q (F - 1))``). ``target_floor`` = the source's floor times the hip-height ratio
   ``k = hip_height(target) / hip_height(source)`` (where the copy puts it).
 - ``contact_metrics(out, source, contacts, k)``: ``footPenetrationCm`` / ``footPenetrationMaxCm``, mean / max over
   frames of ``max(0, floor_target - min y of the output's foot and toe joints)``; ``footBelowFloorFrac``, the

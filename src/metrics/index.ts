@@ -44,7 +44,7 @@ export function shortWindows(F: number, size = SHORT_WINDOW): [number, number][]
   return out;
 }
 
-/** The paper's MSE_h on 120-frame windows ("short"), each aligned at its first frame; mean over windows. */
+/** The paper's MSE_h on SHORT_WINDOW-frame windows ("short"), each aligned at its first frame; mean over windows. */
 export function mseHShort(pred: Float32Array, ref: Float32Array, J: number, H: number, size = SHORT_WINDOW): number {
   checkSame(pred, ref, 'mseHShort');
   const wins = shortWindows(pred.length / (J * 3), size);
