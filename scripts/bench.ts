@@ -11,6 +11,7 @@
  * - FK: forwardKinematics of the canonical clip (22 joints);
  * - inference: onnxruntime-web WASM under Node, 1 and 2 threads: `retargeter.retarget` onto the `child` preset
  *   (features, normalisation, windowed inference, decoding), and the windowed session runs alone;
+ * - foot clean-up: sourceFootContacts + cleanFeet of the copy onto the same preset (the `--clean-feet` step);
  * - export: exportBvh of a retargeted clip onto the preset's own rig (back to file joints, Euler angles, text);
  * - end to end: BVH text -> importBvh -> retarget -> exportBvh text (1 thread, the CLI's default);
  * - character: one of ../shared/characters/valid (or --character FILE) as the target of the page's sample
@@ -41,6 +42,7 @@ import { buildInputFeatures, normaliseFeatures } from '../src/model/features.js'
 import { runWindowed } from '../src/model/infer.js';
 import { createRetargeter } from '../src/model/retargeter.js';
 import { copyRetarget } from '../src/retarget/copy.js';
+import { cleanFeet, sourceFootContacts } from '../src/retarget/cleanfeet.js';
 import { createSession } from '../src/model/session.js';
 import { canonicalise } from '../src/skeleton/canonicalise.js';
 import { presetRig } from '../src/skeleton/presets.js';
@@ -51,7 +53,7 @@ const DEFAULT_MODEL = join(REPO, 'public', 'models', 'default');
 const SELF = fileURLToPath(import.meta.url);
 const TSX = join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs');
 
-type Stage = 'parse' | 'canonicalise' | 'fk' | 'infer' | 'export' | 'e2e' | 'character';
+type Stage = 'parse' | 'canonicalise' | 'fk' | 'infer' | 'clean' | 'export' | 'e2e' | 'character';
 const SAMPLE = join(REPO, 'public', 'samples', 'cmu_01_01_jumps.bvh');
 
 interface WorkerResult {
@@ -132,6 +134,12 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     await session.release();
     await retargeter.dispose();
     return out;
+  } else if (stage === 'clean') {
+    // The foot clean-up (the source's contacts, then cleanFeet) of the copy onto the same target as inference.
+    const { clip } = importBvh(text, { units: 'cm' });
+    const motion = copyRetarget(clip, presetRig('child').skeleton);
+    mark();
+    await time(() => cleanFeet(motion, sourceFootContacts(clip)));
   } else if (stage === 'export') {
     const { clip } = importBvh(text, { units: 'cm' });
     const rig = presetRig('child');
@@ -318,14 +326,14 @@ async function main(argv: string[]): Promise<number> {
     for (const frames of sizes) {
       // Fewer runs where one run is long (the 100k-frame inference runs for many seconds).
       const r = frames >= 100_000 ? Math.min(runs, 3) : runs;
-      const jobs: [Stage, number][] = [['parse', 1], ['canonicalise', 1], ['fk', 1], ...threadList.map((t) => ['infer', t] as [Stage, number]), ['export', 1], ['e2e', 1]];
+      const jobs: [Stage, number][] = [['parse', 1], ['canonicalise', 1], ['fk', 1], ...threadList.map((t) => ['infer', t] as [Stage, number]), ['clean', 1], ['export', 1], ['e2e', 1]];
       for (const [stage, threads] of jobs) {
         const args = ['--frames', String(frames), '--thread-count', String(threads), '--runs', String(r), '--model', modelDir, '--window', String(window)];
         if (stage === 'infer' && threads === threadList[0]) args.push('--dump', dump);
         const w = runWorker([stage, ...args], 600_000);
         const msMedian = median(w.ms);
         const row: Row = {
-          stage: stage === 'infer' ? `inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})` : stage === 'e2e' ? 'end to end (1 thread)' : stage === 'fk' ? 'FK' : stage === 'export' ? 'export (BVH text)' : stage,
+          stage: stage === 'infer' ? `inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})` : stage === 'e2e' ? 'end to end (1 thread)' : stage === 'fk' ? 'FK' : stage === 'clean' ? 'foot clean-up (cleanFeet)' : stage === 'export' ? 'export (BVH text)' : stage,
           frames, threads, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r,
         };
         if (w.sessionMs) { row.sessionMsMedian = median(w.sessionMs); row.sessionFps = (frames * 1000) / row.sessionMsMedian; }
@@ -381,10 +389,21 @@ function markdown(rep: {
   L.push(`| load average at start | ${m.loadAverageAtStart} |`);
   L.push(`| model | ${rep.model.dir} (${rep.model.name}${rep.model.width ? `, width ${rep.model.width}` : ''}) |`, '');
   L.push('## Stages', '');
-  L.push(`Generated clip: 22-joint rig, 69 channels, 30 fps (tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = features, windowed onnxruntime-web, decoding; export = exportBvh to the target rig's BVH text; end to end = text in, text out. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after a warm-up run; every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with 40 frames of context per side.`, '');
+  L.push(`Generated clip: 22-joint rig, 69 channels, 30 fps (tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = features, windowed onnxruntime-web, decoding; foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after a warm-up run; every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with 40 frames of context per side.`, '');
   L.push('| stage | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---:|---:|---:|---:|---:|');
   for (const r of rep.rows) L.push(`| ${r.stage} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
   L.push('');
+  const inf1 = rep.rows.filter((r) => r.stage.startsWith('inference') && r.threads === 1);
+  const cleanRows = rep.rows.filter((r) => r.stage.startsWith('foot clean-up'));
+  if (cleanRows.length && inf1.length) {
+    L.push('Foot clean-up (`sourceFootContacts` + `cleanFeet` of the copy onto the same target; `--clean-feet`, the page\'s *Clean feet*) against the network on the same clip (inference, 1 thread):', '');
+    L.push('| frames | clean-up ms | inference ms | clean-up / inference |', '|---:|---:|---:|---:|');
+    for (const c of cleanRows) {
+      const n = inf1.find((r) => r.frames === c.frames);
+      if (n) L.push(`| ${c.frames.toLocaleString('en')} | ${f1(c.msMedian)} | ${f1(n.msMedian)} | ${((100 * c.msMedian) / n.msMedian).toFixed(1)}% |`);
+    }
+    L.push('');
+  }
   // Inference against native and the machine.
   const flops = nat?.flops?.flopsPerFrame, flopsW = nat?.flops?.flopsPerFrameWindowed;
   const mm = Array.isArray(nat?.matmul) ? nat!.matmul as MatmulEntry[] : [];

@@ -2,7 +2,7 @@
  * `npm run evaluate`: is the motion right? The evaluation protocol of DESIGN.md on any folder of BVH files.
  *
  *   npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model DIR]
- *                       [--methods tdcn,copy,tdcn-locked,copy-locked,three,three-aligned] [--out report.json]
+ *                       [--methods tdcn,copy,tdcn-clean,copy-clean,three,three-aligned] [--out report.json]
  *                       [--max-frames N]
  *                       [--window N] [--threads N] [--no-uniform] [--no-cycle] [--plots DIR] [--plot-target NAME]
  *                       [--plot-clips N] [--plots-data FILE] [--quiet]
@@ -13,8 +13,9 @@
  * - `copy`: the classical reference of DESIGN.md (canonical rotations copied, root x hip-height ratio);
  * - `three`: three.js SkeletonUtils.retargetClip with names mapped and the hip scaled by the hip-height ratio;
  * - `three-aligned`: the same plus `localOffsets` for the rest-pose difference (scripts/peers/three-retarget.ts);
- * - `tdcn-locked`, `copy-locked`: those outputs after root-only foot locking (src/retarget/footlock.ts, an
- *   option of the library, not part of the paper), with the source's contacts.
+ * - `tdcn-clean`, `copy-clean`: those outputs after the library's contact-aware foot clean-up (cleanFeet,
+ *   src/retarget/cleanfeet.ts: pinned contacts, floor, leg IK; an option, not part of the paper), with the
+ *   source's contacts.
  * Metrics (src/eval/core.ts): MSE_h short/long against copy, foot skate, uniform-scale error (targets = the
  * source x 0.5, 0.8, 1.25, 1.5), cycle error A -> B -> A, smoothness; per clip, per target and averaged. A
  * markdown table goes to stdout, the JSON report (schema in README.md, "Evaluation") to --out. A file that
@@ -34,7 +35,7 @@ import { importParsedBvh, rigFromBvh, type ImportedClip } from '../src/io.js';
 import { loadBundle } from '../src/model/bundle.js';
 import { createRetargeter, type Retargeter } from '../src/model/retargeter.js';
 import { copyRetarget } from '../src/retarget/copy.js';
-import { lockFeet } from '../src/retarget/footlock.js';
+import { cleanFeet, sourceFootContacts, type CleanFeetOptions, type SourceFootContacts } from '../src/retarget/cleanfeet.js';
 import { CANONICAL_JOINTS } from '../src/skeleton/canonical.js';
 import { height, hipHeight as hipHeightOf } from '../src/skeleton/height.js';
 import { TARGET_PRESETS, presetRig } from '../src/skeleton/presets.js';
@@ -48,7 +49,7 @@ import { loadThreeSource, threeRetarget, type ThreeSource } from './peers/three-
 
 export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 export const DEFAULT_MODEL = join(REPO, 'public', 'models', 'default');
-export const ALL_METHODS = ['tdcn', 'copy', 'tdcn-locked', 'copy-locked', 'three', 'three-aligned'] as const;
+export const ALL_METHODS = ['tdcn', 'copy', 'tdcn-clean', 'copy-clean', 'three', 'three-aligned'] as const;
 export type Method = (typeof ALL_METHODS)[number];
 
 export interface EvaluateOptions {
@@ -75,6 +76,8 @@ export interface EvaluateOptions {
   plotTarget?: string;
   /** Progress lines (stderr). */
   log?: (line: string) => void;
+  /** Options of the clean-up for `tdcn-clean` and `copy-clean` (default: the library's defaults). */
+  cleanFeet?: CleanFeetOptions;
 }
 
 export interface SkippedEntry { file: string; reason: string; target?: string; method?: string }
@@ -283,7 +286,7 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
     } catch (e) {
       model = { dir: relative(process.cwd(), dir) || dir, error: reason(e) };
       skipped.push({ file: model.dir, method: 'tdcn', reason: `cannot load the model: ${reason(e)}` });
-      for (const m of ['tdcn', 'tdcn-locked'] as const) if (methods.includes(m)) methods.splice(methods.indexOf(m), 1);
+      for (const m of ['tdcn', 'tdcn-clean'] as const) if (methods.includes(m)) methods.splice(methods.indexOf(m), 1);
       log(`tdcn left out: cannot load the model ${dir}: ${reason(e)}`);
     }
   }
@@ -311,11 +314,13 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
       jobs.push({ target: `source x${s}`, kind: 'uniform', scale: s, skeleton: scaledSkeleton(clip.skeleton, s), rig: scaleRig(src.imp.rig, { height: s }, `${src.file} x${s}`) });
     }
     let contacts: Uint8Array | undefined;
+    let feet: SourceFootContacts | undefined; // the clean-up's view of the same contacts
     for (const job of jobs) {
       const ctx = pairContext(clip, job.skeleton, { uniformScale: job.scale, sourcePositions, contacts });
       contacts = ctx.contacts;
+      feet ??= sourceFootContacts(clip, sourcePositions, contacts);
       const outputs: Record<string, Float32Array> = {};
-      let tdcnRun: { motion: Motion; ms: number } | null = null; // shared by tdcn and tdcn-locked
+      let tdcnRun: { motion: Motion; ms: number } | null = null; // shared by tdcn and tdcn-clean
       const runTdcn = async () => (tdcnRun ??= await retargeter!.retarget(clip, job.skeleton, { windowSize: opts.window }));
       for (const method of methods) {
         const label = { file: src.file, target: job.target, method };
@@ -329,10 +334,10 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
             positions = ctx.refPositions;
             ms = performance.now() - ta;
             if (doCycle && job.kind === 'target') cycle = canonicalPositions(copyRetarget(ctx.copy, clip.skeleton));
-          } else if (method === 'copy-locked' || method === 'tdcn-locked') {
-            const base = method === 'copy-locked' ? { motion: ctx.copy, ms: 0 } : await runTdcn();
+          } else if (method === 'copy-clean' || method === 'tdcn-clean') {
+            const base = method === 'copy-clean' ? { motion: ctx.copy, ms: 0 } : await runTdcn();
             const tl = performance.now();
-            positions = canonicalPositions(lockFeet(base.motion, ctx.contacts));
+            positions = canonicalPositions(cleanFeet(base.motion, feet!, opts.cleanFeet));
             ms = base.ms + (performance.now() - tl);
           } else if (method === 'tdcn') {
             const r = await runTdcn();

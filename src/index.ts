@@ -42,7 +42,10 @@ export { bestFitRotation } from './math/align.js';
 
 // Retargeting: the classical copy, frame rates, foot clean-up.
 export { copyRetarget } from './retarget/copy.js';
-export { lockFeet, sourceFootContacts } from './retarget/footlock.js';
+export {
+  CLEAN_FEET_DEFAULTS, cleanFeet, sourceFootContacts, type CleanFeetOptions, type SourceFootContacts,
+} from './retarget/cleanfeet.js';
+export { solveTwoBone, twoBoneLeg, type TwoBoneLeg } from './math/ik.js';
 export { resampleMotion, resampledFrameCount } from './retarget/resample.js';
 
 // The learned retargeter: model bundle, features, sessions, createRetargeter.

@@ -9,7 +9,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { AnimationMixer, Bone, LoopOnce, Vector3 } from 'three';
 import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
-import { importBvh, parseBvh, presetRig, forwardKinematics, footSkate, sourceFootContacts, CANONICAL_JOINTS } from '../src/index.js';
+import { importBvh, parseBvh, presetRig, forwardKinematics, footSkate, sourceFootContacts, contactMetrics, hipHeight, CANONICAL_JOINTS } from '../src/index.js';
 import { dataFile } from './helpers/data.js';
 
 const ROOT = join(import.meta.dirname, '..');
@@ -131,19 +131,36 @@ describe('tdcn-retarget retarget --method copy', () => {
     expect(fk.positions.every(Number.isFinite)).toBe(true);
   });
 
-  it('--lock-feet: same rotations and root height, less foot skate in the written file', () => {
+  it('--clean-feet: less foot skate, no foot below the floor, the upper body untouched in the written file', () => {
     const dir = mkdtempSync(join(tmpdir(), 'tdcn-cli-'));
-    const plain = join(dir, 'plain.bvh'), locked = join(dir, 'locked.bvh');
-    for (const [out, extra] of [[plain, []], [locked, ['--lock-feet']]] as const) {
+    const plain = join(dir, 'plain.bvh'), clean = join(dir, 'clean.bvh');
+    for (const [out, extra] of [[plain, []], [clean, ['--clean-feet']]] as const) {
       const r = cli('retarget', dataFile('test.bvh'), '--target', 'long-legs', '-o', out, '--method', 'copy', ...extra);
       expect(r.code, r.stderr).toBe(0);
-      if (extra.length) expect(r.stderr).toMatch(/feet locked/);
+      if (extra.length) expect(r.stderr).toMatch(/feet cleaned/);
     }
     const src = importBvh(readFileSync(dataFile('test.bvh'), 'utf8')).clip;
-    const contacts = sourceFootContacts(src);
-    const [a, b] = [plain, locked].map((f) => importBvh(readFileSync(f, 'utf8')).clip);
+    const sc = sourceFootContacts(src);
+    const [a, b] = [plain, clean].map((f) => importBvh(readFileSync(f, 'utf8')).clip);
     const pos = (m: typeof a) => forwardKinematics(m.skeleton.parents, m.skeleton.offsets, m.rotations, m.rootPositions).positions;
-    expect(footSkate(pos(b), contacts, src.fps).cmPerS).toBeLessThan(0.6 * footSkate(pos(a), contacts, src.fps).cmPerS);
-    for (let f = 0; f < a.frameCount; f += 97) expect(b.rootPositions[f * 3 + 1]).toBeCloseTo(a.rootPositions[f * 3 + 1], 3);
+    const pa = pos(a), pb = pos(b);
+    expect(footSkate(pb, sc.contacts, src.fps).cmPerS).toBeLessThan(0.6 * footSkate(pa, sc.contacts, src.fps).cmPerS);
+    const k = hipHeight(presetRig('long-legs').skeleton) / hipHeight(src.skeleton);
+    expect(contactMetrics(pb, pos(src), sc.contacts, k).footPenetrationMaxCm).toBeLessThan(0.05); // BVH text rounds
+    const head = CANONICAL_JOINTS.indexOf('Head'), spine = CANONICAL_JOINTS.indexOf('Spine2');
+    for (let f = 0; f < a.frameCount; f += 97) {
+      for (const j of [head, spine]) { // above the hips only the hips' height may change
+        const o = (f * 22 + j) * 3, r = f * 22 * 3;
+        expect(pb[o] - pb[r]).toBeCloseTo(pa[o] - pa[r], 2);
+        expect(pb[o + 1] - pb[r + 1]).toBeCloseTo(pa[o + 1] - pa[r + 1], 2);
+      }
+      expect(b.rootPositions[f * 3]).toBeCloseTo(a.rootPositions[f * 3], 3);
+    }
+  });
+
+  it('--lock-feet names its replacement', () => {
+    const r = cli('retarget', dataFile('test.bvh'), '--target', 'long-legs', '-o', join(tmpdir(), 'x.bvh'), '--method', 'copy', '--lock-feet');
+    expect(r.code).toBe(2);
+    expect(r.stderr).toMatch(/--lock-feet was replaced by --clean-feet/);
   });
 });

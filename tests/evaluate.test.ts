@@ -50,7 +50,7 @@ describe('evaluate on two short clips', () => {
   it('writes the documented schema', () => {
     expect(report.model?.name).toBe('tiny-fixture');
     expect(report.model?.untrained).toBe(true);
-    expect(Object.keys(report.methods)).toEqual(['tdcn', 'copy', 'tdcn-locked', 'copy-locked', 'three', 'three-aligned']);
+    expect(Object.keys(report.methods)).toEqual(['tdcn', 'copy', 'tdcn-clean', 'copy-clean', 'three', 'three-aligned']);
     for (const s of Object.values(report.methods)) {
       for (const k of METRICS) expect(k in s, k).toBe(true);
       for (const k of METRICS) expect(s[k as keyof typeof s] === null || Number.isFinite(s[k as keyof typeof s] as number), k).toBe(true);
@@ -69,18 +69,22 @@ describe('evaluate on two short clips', () => {
     }
     const rowsPer = (m: string) => report.clips.filter((r) => r.method === m).length;
     // per clip: 2 targets (the child and the other clip) + 4 uniform scales
-    for (const m of ['tdcn', 'copy', 'tdcn-locked', 'copy-locked', 'three', 'three-aligned']) expect(rowsPer(m)).toBe(2 * (2 + 4));
+    for (const m of ['tdcn', 'copy', 'tdcn-clean', 'copy-clean', 'three', 'three-aligned']) expect(rowsPer(m)).toBe(2 * (2 + 4));
     expect(report.clips.find((r) => r.file === 'cmu_walk.bvh')!.frames).toBe(300);
     expect(report.clips.find((r) => r.file === 'cmu_walk.bvh')!.fps).toBeCloseTo(120, 2); // the file says 0.008333 s
     expect(report.plots?.[0].root.tdcn.length).toBe(report.plots?.[0].frames);
   });
 
-  it('foot locking lowers the skate of copy and tdcn over all pairs and keeps the pose (pose MSE_h unchanged)', () => {
+  it('the foot clean-up lowers the skate of copy and tdcn and keeps every foot above the target floor', () => {
     const m = report.methods;
-    expect(m['copy-locked'].foot_skate_cm_s).toBeLessThan(m.copy.foot_skate_cm_s!);
-    expect(m['tdcn-locked'].foot_skate_cm_s).toBeLessThan(m.tdcn.foot_skate_cm_s!);
-    expect(m['copy-locked'].mse_h_pose).toBeLessThan(1e-6); // only the root moved
-    expect(m['copy-locked'].cycle_err).toBeNull();
+    expect(m['copy-clean'].foot_skate_cm_s).toBeLessThan(m.copy.foot_skate_cm_s!);
+    expect(m['tdcn-clean'].foot_skate_cm_s).toBeLessThan(m.tdcn.foot_skate_cm_s!);
+    // (the tiny untrained model puts its character metres away from any floor: a leg cannot reach it)
+    expect(m['copy-clean'].foot_penetration_max_cm!).toBeLessThan(0.01);
+    expect(m['copy-clean'].foot_below_floor_frac_max).toBe(0);
+    expect(m['tdcn-clean'].foot_penetration_cm!).toBeLessThan(m.tdcn.foot_penetration_cm!);
+    expect(m['copy-clean'].mse_h_pose).toBeLessThan(0.5); // legs only
+    expect(m['copy-clean'].cycle_err).toBeNull();
   });
 
   it('lists the broken file under skipped and goes on', () => {

@@ -9,8 +9,8 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, gltfNodeTracks, importBvh, lockFeet, motionPositions,
-  presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
+  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, gltfNodeTracks, importBvh, cleanFeet, motionPositions,
+  presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts, type SourceFootContacts,
   type CanonicalRig, type ImportedClip, type MappingOverride, type Motion,
 } from '../src/index.js';
 import { CHARACTER_FILE, CharacterFigure, readCharacterFiles, type CharacterFiles } from './app/character.js';
@@ -57,8 +57,8 @@ type TargetBase =
   | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; imported: ImportedClip }
   | { kind: 'character'; key: string; fileName: string; files: CharacterFiles; override: MappingOverride; rig: CanonicalRig; figure: CharacterFigure };
 interface Shown { motion: Motion; posed: PosedClip }
-/** A retarget's output; `locked` is its foot-locked version, made the first time "Lock feet" shows it. */
-interface Result extends Shown { backend?: Backend; ms?: number; locked?: Shown }
+/** A retarget's output; `cleaned` is its clean-feet version, made the first time "Clean feet" shows it. */
+interface Result extends Shown { backend?: Backend; ms?: number; cleaned?: Shown }
 
 let source: SourceState | null = null;
 let targetBase: TargetBase | null = null;
@@ -82,8 +82,8 @@ const methods = new MethodSwitch(
   { tdcn: $('#method-tdcn'), copy: $('#method-copy'), both: $('#show-both') },
   () => refreshView(),
 );
-const lockBox = $<HTMLInputElement>('#lock-feet');
-lockBox.addEventListener('change', () => { beginAction(); refreshView(); });
+const cleanBox = $<HTMLInputElement>('#clean-feet');
+cleanBox.addEventListener('change', () => { beginAction(); refreshView(); });
 const trajectory = new TrajectoryView($('#trajectory'));
 const mappingSource = new MappingPanel($('#mapping-source'), 'Source', (c, j) => overrideSource(c, j));
 const mappingTarget = new MappingPanel($('#mapping-target'), 'Target', (c, j) => overrideTarget(c, j));
@@ -364,28 +364,28 @@ async function runTdcn(gen: number, clip: Motion, rig: CanonicalRig): Promise<vo
 
 // ------------------------------------------------------------------------------------------- display
 
-/** Source foot contacts `[F, 4]`, computed once per source clip (lockFeet's input). */
-const contactCache = new WeakMap<Motion, Uint8Array>();
-function contactsOf(clip: Motion): Uint8Array {
+/** The source's foot contacts, positions and floor, computed once per source clip (cleanFeet's input). */
+const contactCache = new WeakMap<Motion, SourceFootContacts>();
+function contactsOf(clip: Motion): SourceFootContacts {
   let c = contactCache.get(clip);
   if (!c) { c = sourceFootContacts(clip); contactCache.set(clip, c); }
   return c;
 }
 
-/** What is shown and exported for a result: itself, or its foot-locked version while "Lock feet" is on. */
+/** What is shown and exported for a result: itself, or its clean-feet version while "Clean feet" is on. */
 function shown(r: Result): Shown {
-  if (!lockBox.checked || !source) return r;
-  if (!r.locked) {
+  if (!cleanBox.checked || !source) return r;
+  if (!r.cleaned) {
     try {
-      const motion = lockFeet(r.motion, contactsOf(source.imported.clip));
-      r.locked = { motion, posed: pose(motion) };
-    } catch (e) { // the unlocked result stays on screen
-      lockBox.checked = false;
-      fail('Could not lock the feet', e);
+      const motion = cleanFeet(r.motion, contactsOf(source.imported.clip));
+      r.cleaned = { motion, posed: pose(motion) };
+    } catch (e) { // the plain result stays on screen
+      cleanBox.checked = false;
+      fail('Could not clean up the feet', e);
       return r;
     }
   }
-  return r.locked;
+  return r.cleaned;
 }
 
 function refreshView(): void {
@@ -407,8 +407,8 @@ function refreshView(): void {
   const targetLabel = targetRig ? targetRig.name.replace(/^preset:/, '') : '';
   const entries: LegendEntry[] = [];
   if (source) entries.push({ color: css(COLORS.source), label: 'Source', detail: source.imported.fileName });
-  const lockNote = lockBox.checked ? ' · feet locked' : '';
-  if (source) entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[method]}${lockNote}`, detail: main ? targetLabel : 'working…' });
+  const cleanNote = cleanBox.checked ? ' · feet cleaned' : '';
+  if (source) entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[method]}${cleanNote}`, detail: main ? targetLabel : 'working…' });
   if (showBoth && other && main) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[otherMethod]}`, detail: targetLabel, ghost: true });
   renderLegend($('#legend'), entries);
   if (source) {
@@ -487,7 +487,7 @@ function exportCurrent(): void {
   try {
     const text = exportBvh(shown(result).motion, targetRig);
     const targetName = slug(targetRig.name.replace(/^preset:/, ''));
-    const suffix = lockBox.checked ? '_locked' : '';
+    const suffix = cleanBox.checked ? '_clean' : '';
     downloadText(`${baseName(source.imported.fileName)}_to_${targetName}_${method}${suffix}.bvh`, text, 'application/octet-stream');
   } catch (e) {
     fail('Could not export the BVH', e);
@@ -501,9 +501,9 @@ function exportCharacter(): void {
   if (!source || !result || targetBase?.kind !== 'character') return;
   const t = targetBase;
   try {
-    const name = `${baseName(source.imported.fileName)}_${method}${lockBox.checked ? '_locked' : ''}`;
+    const name = `${baseName(source.imported.fileName)}_${method}${cleanBox.checked ? '_clean' : ''}`;
     const glb = addAnimationToGltf(t.files.bytes, shown(result).motion, t.rig, { resources: t.files.resources, name, fileName: t.fileName });
-    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${method}${lockBox.checked ? '_locked' : ''}.glb`, glb, 'model/gltf-binary');
+    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${method}${cleanBox.checked ? '_clean' : ''}.glb`, glb, 'model/gltf-binary');
   } catch (e) {
     fail('Could not export the glTF', e);
   }
@@ -515,7 +515,7 @@ export interface TestHooks {
   /** The retargeted clip on screen: world positions `[F, J, 3]` flattened (J = JOINT_COUNT), its method and backend. */
   lastResult(): {
     positions: number[]; frameCount: number; jointCount: number; method: Method; backend: Backend | 'none'; ms: number;
-    source: string; target: string; targetOffsets: number[]; feetLocked: boolean;
+    source: string; target: string; targetOffsets: number[]; feetCleaned: boolean;
   } | null;
   /** The source clip's file name and frame count. */
   source(): { fileName: string; frameCount: number } | null;
@@ -541,7 +541,7 @@ window.__tdcn = {
     return {
       positions: Array.from(v.posed.positions), frameCount: v.posed.frameCount, jointCount: v.posed.skeleton.names.length,
       method, backend: r.backend ?? 'none', ms: r.ms ?? 0, source: source.imported.fileName, target: targetRig.name,
-      targetOffsets: Array.from(r.motion.skeleton.offsets), feetLocked: lockBox.checked,
+      targetOffsets: Array.from(r.motion.skeleton.offsets), feetCleaned: cleanBox.checked,
     };
   },
   source() { return source ? { fileName: source.imported.fileName, frameCount: source.imported.clip.frameCount } : null; },

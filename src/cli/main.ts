@@ -3,7 +3,7 @@
  * The tdcn-retarget command line.
  *
  *   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
- *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model DIR] [--lock-feet]
+ *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model DIR] [--clean-feet]
  *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
@@ -22,7 +22,7 @@ import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, MappingError, NonFiniteError, TARGET_PRESETS, addAnimationToGltf,
   copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importBvh, JOINT_COUNT,
-  loadBundle, lockFeet, motionPositions, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
+  loadBundle, cleanFeet, motionPositions, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
   type Units, type UnitsChoice,
 } from '../index.js';
 
@@ -32,7 +32,7 @@ const USAGE = `usage:
   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb
                          [--method tdcn|copy] [--model DIR] [--window N]
-                         [--lock-feet]   (move the root so planted feet do not slide)
+                         [--clean-feet]  (planted feet pinned, no foot below the floor: leg IK after the retarget)
                          (-o OUT.glb: the character with the animation; needs a character target)
                          [--units U] [--map Canonical=FileJoint ...]                (the source)
                          [--target-units U] [--target-map Canonical=FileJoint ...]  (a .bvh target; --target-map
@@ -375,9 +375,10 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     target: { type: 'string', short: 't' }, out: { type: 'string', short: 'o' }, method: { type: 'string' },
     model: { type: 'string' }, units: { type: 'string' }, window: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
-    'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
+    'clean-feet': { type: 'boolean' }, 'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
     'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' },
   });
+  if (values['lock-feet']) throw new UsageError('--lock-feet was replaced by --clean-feet (contact-aware leg IK; see README.md)');
   if (positionals.length !== 1) throw new UsageError('retarget takes one source BVH file');
   if (!values.target) throw new UsageError('retarget needs --target TGT.bvh or a preset name');
   if (!values.out) throw new UsageError('retarget needs -o OUT.bvh (or OUT.glb for a character target)');
@@ -428,14 +429,14 @@ async function cmdRetarget(argv: string[]): Promise<void> {
     if (!values.quiet) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
     motion = result.motion;
   }
-  if (values['lock-feet']) motion = lockFeet(motion, sourceFootContacts(src.clip));
+  if (values['clean-feet']) motion = cleanFeet(motion, sourceFootContacts(src.clip));
   const result = motion;
   const data = about(out, () => (outGlb
     ? addAnimationToGltf(target.character!.bytes, result, rig, { resources: target.character!.resources, name: sourcePath.split(/[\\/]/).pop()!.replace(/\.bvh$/i, '') })
     : exportBvh(result, rig)));
   writeAtomic(out, data);
   if (!values.quiet) {
-    process.stderr.write(`wrote ${out} (${motion.frameCount} frames, ${method}${values['lock-feet'] ? ', feet locked' : ''}, target ${rig.name})\n`);
+    process.stderr.write(`wrote ${out} (${motion.frameCount} frames, ${method}${values['clean-feet'] ? ', feet cleaned' : ''}, target ${rig.name})\n`);
   }
 }
 

@@ -13,7 +13,7 @@ import path from 'node:path';
 import type { Browser } from 'playwright-core';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import {
-  copyRetarget, forwardKinematics, importBvh, lockFeet, parseBvh, presetRig, scaleRig, sourceFootContacts, writeBvh,
+  copyRetarget, forwardKinematics, importBvh, cleanFeet, parseBvh, presetRig, scaleRig, sourceFootContacts, writeBvh,
   type BvhFile,
 } from '../../src/index.js';
 import {
@@ -130,25 +130,25 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     }
   }, 120_000);
 
-  it('"Lock feet" shows and reports the library\'s lockFeet of the result (copy method, the sample)', async () => {
+  it('"Clean feet" shows and reports the library\'s cleanFeet of the result (copy method, the sample)', async () => {
     await rec.page.click('label:has(#method-copy)');
     await waitReady(30_000);
     const plain = (await last())!;
-    expect(plain.feetLocked).toBe(false);
-    await rec.page.check('#lock-feet');
-    const locked = (await last())!;
-    expect(locked.feetLocked).toBe(true);
-    expect(await rec.page.locator('#legend').textContent()).toMatch(/feet locked/);
-    // The same numbers as the library on the same clip and target.
+    expect(plain.feetCleaned).toBe(false);
+    await rec.page.check('#clean-feet');
+    const cleaned = (await last())!;
+    expect(cleaned.feetCleaned).toBe(true);
+    expect(await rec.page.locator('#legend').textContent()).toMatch(/feet cleaned/);
+    // The same numbers as the library on the same clip and target (to 1e-3 cm).
     const clip = importBvh(SAMPLE).clip;
     const rig = presetRig(plain.target.replace(/^preset:/, ''));
-    const m = lockFeet(copyRetarget(clip, rig.skeleton), sourceFootContacts(clip));
+    const m = cleanFeet(copyRetarget(clip, rig.skeleton), sourceFootContacts(clip));
     const expected = forwardKinematics(m.skeleton.parents, m.skeleton.offsets, m.rotations, m.rootPositions).positions;
     let worst = 0;
-    for (let i = 0; i < expected.length; i++) worst = Math.max(worst, Math.abs(expected[i] - locked.positions[i]));
+    for (let i = 0; i < expected.length; i++) worst = Math.max(worst, Math.abs(expected[i] - cleaned.positions[i]));
     expect(worst).toBeLessThan(1e-3);
-    expect(locked.positions.some((x, i) => Math.abs(x - plain.positions[i]) > 1)).toBe(true); // it did move
-    await rec.page.uncheck('#lock-feet');
+    expect(cleaned.positions.some((x, i) => Math.abs(x - plain.positions[i]) > 1)).toBe(true); // it did move
+    await rec.page.uncheck('#clean-feet');
     expect((await last())!.positions).toEqual(plain.positions);
     await rec.page.click('label:has(#method-tdcn)');
     await waitReady();
