@@ -38,10 +38,10 @@ STYLE = {
     "tdcn": dict(color="tab:red", lw=1.4, ls="-"),
     "three": dict(color="tab:green", lw=1.1, ls="--"),
     "three-aligned": dict(color="tab:olive", lw=1.1, ls=":"),
-    "tdcn-locked": dict(color="tab:purple", lw=1.1, ls="-."),
-    "copy-locked": dict(color="tab:cyan", lw=1.1, ls="-."),
+    "tdcn-clean": dict(color="tab:purple", lw=1.1, ls="-."),
+    "copy-clean": dict(color="tab:cyan", lw=1.1, ls="-."),
 }
-ORDER = ["source", "copy", "tdcn", "tdcn-locked", "copy-locked", "three", "three-aligned"]
+ORDER = ["source", "copy", "tdcn", "tdcn-clean", "copy-clean", "three", "three-aligned"]
 
 
 def _model_note(model: dict | None) -> str:

@@ -55,11 +55,17 @@ def rel(p: Path | str) -> str:
         return str(p)
 
 
-def model_info(spec: Path) -> dict:
-    """Name, steps, loss weights and width of a model folder or checkpoint (best effort)."""
+def model_info(spec: Path, evaluation: dict | None = None) -> dict:
+    """Name, steps, loss weights and width of a model folder or checkpoint (best effort). A checkpoint that is no
+    longer on disk (training/runs is not in the repository) is described by its run's config,
+    training/configs/<run>.json, and the steps its evaluation JSON recorded."""
     info: dict = {"path": rel(spec)}
+    cfg_file = REPO / "training" / "configs" / f"{spec.parent.name}.json"
     try:
-        if spec.is_dir():
+        if spec.suffix == ".pt" and not spec.exists() and cfg_file.exists():
+            cfg = json.loads(cfg_file.read_text())
+            info.update(name=cfg.get("name", spec.parent.name), steps=(evaluation or {}).get("steps"), config=cfg)
+        elif spec.is_dir():
             meta = json.loads((spec / "model.json").read_text())
             tr = meta.get("training", {}) or {}
             cfg = tr.get("config", {}) or {}
@@ -262,9 +268,9 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
               f"Sources: {', '.join(s['file'] for s in report.get('sources', []))}; targets: "
               f"{', '.join(t['name'] for t in report.get('targets', []))}. Methods: `tdcn` (the network), `copy`, `three` "
               "(three.js `SkeletonUtils.retargetClip`, names mapped, hip scaled by the hip-height ratio) and "
-              "`three-aligned` (the same with `localOffsets` correcting the rest-pose difference); `tdcn-locked` and "
-              "`copy-locked` are those outputs after the library's optional root-only foot locking (`lockFeet`, not "
-              "part of the paper; docs/ARCHITECTURE.md). MSE_h pose: every "
+              "`three-aligned` (the same with `localOffsets` correcting the rest-pose difference); `tdcn-clean` and "
+              "`copy-clean` are those outputs after the library's optional contact-aware foot clean-up (`cleanFeet`: "
+              "pinned contacts, floor, two-bone leg IK; not part of the paper; docs/ARCHITECTURE.md). MSE_h pose: every "
               "frame's root moved onto the copy's, so drift of the root trajectory is left out (a diagnostic).", ""]
         m = report.get("model") or {}
         mf = (report.get("options") or {}).get("maxFrames")
@@ -278,6 +284,14 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
             L.append(f"| {name} | {s.get('pairs')} | {f(s.get('mse_h_short'))} | {f(s.get('mse_h_long'))} | {f(s.get('mse_h_pose'))} | "
                      f"{f(s.get('foot_skate_cm_s'))} ({f(s.get('foot_skate_source_cm_s'))}) | {f(s.get('uniform_scale_err'))} | "
                      f"{f(s.get('cycle_err'))} | {f(s.get('smoothness'))} |")
+        L += ["", "Contacts and knees (docs/ARCHITECTURE.md, \"Metric definitions\"; target floor = the source's floor x the "
+              "hip-height ratio; max = the worst (clip, target) pair):", "",
+              "| method | foot penetration cm mean / max | below floor frac mean / max | contact height err cm | knee pop deg (source) | knee pop / source mean / max |",
+              "|---|---:|---:|---:|---:|---:|"]
+        for name, s in report.get("methods", {}).items():
+            L.append(f"| {name} | {f(s.get('foot_penetration_cm'))} / {f(s.get('foot_penetration_max_cm'))} | "
+                     f"{f(s.get('foot_below_floor_frac'))} / {f(s.get('foot_below_floor_frac_max'))} | {f(s.get('contact_height_err_cm'))} | "
+                     f"{f(s.get('knee_pop_deg'))} ({f(s.get('knee_pop_source_deg'))}) | {f(s.get('knee_pop_ratio'))} / {f(s.get('knee_pop_ratio_max'))} |")
         per = report.get("per_target") or {}
         names = list(report.get("methods", {}).keys())
         if per:
@@ -345,7 +359,7 @@ def main(argv: list[str] | None = None) -> int:
         ablation = run_evaluate(args.ablation, out, extra)
         jsons.append(rel(out))
     dinfo = model_info(args.default)
-    ainfo = model_info(args.ablation) if args.ablation else None
+    ainfo = model_info(args.ablation, ablation) if args.ablation else None
     report = json.loads(args.report.read_text()) if args.report else None
     paper = json.loads(args.paper_table.read_text()) if args.paper_table else None
     budgets = []
