@@ -18,7 +18,8 @@
  *   (public/samples/cmu_01_01_jumps.bvh, 600 frames): GLB bytes -> rigFromGltf, BVH text -> importBvh, TDCN
  *   retarget on WASM (1 thread; the model is loaded beforehand, as the page does at start), and the
  *   character's GLB with the animation (addAnimationToGltf). `--character-only` runs just this and replaces
- *   the "Character target" section of --out, leaving the rest of the file as it is.
+ *   the "Character target" section of --out, leaving the rest of the file as it is. `--clean-only` likewise runs
+ *   the foot clean-up and 1-thread inference at --sizes and replaces the "Foot clean-up" section.
  * Every (stage, size, threads) runs in its own Node process (`--worker`), so its peak RSS is its own; the times
  * are medians of --runs runs after one warm-up run. Then scripts/bench_native.py runs native onnxruntime on the
  * same model and the same normalised input (checked against the WASM output), counts the model's FLOPs per frame
@@ -210,15 +211,30 @@ function characterSection(w: WorkerResult | null, runs: number): string {
   return L.join('\n');
 }
 
-/** Replace (or append before "## Command") the Character target section of a generated markdown file. */
-function spliceCharacterSection(md: string, section: string): string {
-  const start = md.indexOf('## Character target');
+/** Replace (or append before "## Command") the section `## <title>` of a generated markdown file. */
+function spliceSection(md: string, title: string, section: string): string {
+  const start = md.indexOf(`## ${title}`);
   if (start >= 0) {
     const next = md.indexOf('\n## ', start + 1);
     return md.slice(0, start) + section + (next >= 0 ? md.slice(next + 1) : '');
   }
   const cmd = md.indexOf('## Command');
   return cmd >= 0 ? md.slice(0, cmd) + section + '\n' + md.slice(cmd) : md + '\n' + section;
+}
+
+/** The "Foot clean-up" section: the clean-up against the network (1 thread) on the same clip and target. */
+function cleanSection(rows: Row[]): string {
+  const L = ['## Foot clean-up', ''];
+  const inf1 = rows.filter((r) => r.stage.startsWith('inference') && r.threads === 1);
+  const clean = rows.filter((r) => r.stage.startsWith('foot clean-up'));
+  L.push('`sourceFootContacts` + `cleanFeet` (the CLI\'s `--clean-feet`, the page\'s *Clean feet*) of the copy onto the `child` preset, against the network\'s retarget of the same generated clip onto the same target (inference, WASM, 1 thread), each in its own process, medians. Target: the clean-up costs at most 10 % of the network.', '');
+  L.push('| frames | clean-up ms | inference ms | clean-up / inference |', '|---:|---:|---:|---:|');
+  for (const c of clean) {
+    const n = inf1.find((r) => r.frames === c.frames);
+    L.push(`| ${c.frames.toLocaleString('en')} | ${f1(c.msMedian)} | ${f1(n?.msMedian)} | ${n ? ((100 * c.msMedian) / n.msMedian).toFixed(1) + ' %' : '-'} |`);
+  }
+  L.push('', `Load average ${os.loadavg().map((x) => x.toFixed(2)).join(' ')} when it ended (the 2 cores are shared; both columns ran under the same load). Only this section: \`npm run bench -- --clean-only --out docs/PERFORMANCE.md\`.`, '');
+  return L.join('\n');
 }
 
 function characterPath(given: unknown): string | null {
@@ -278,7 +294,7 @@ async function main(argv: string[]): Promise<number> {
       worker: { type: 'string' }, frames: { type: 'string' }, 'thread-count': { type: 'string' }, dump: { type: 'string' },
       model: { type: 'string' }, sizes: { type: 'string' }, runs: { type: 'string' }, threads: { type: 'string' },
       window: { type: 'string' }, out: { type: 'string' }, json: { type: 'string' }, 'no-native': { type: 'boolean' },
-      character: { type: 'string' }, 'character-only': { type: 'boolean' },
+      character: { type: 'string' }, 'character-only': { type: 'boolean' }, 'clean-only': { type: 'boolean' },
       help: { type: 'boolean', short: 'h' },
     },
   });
@@ -291,7 +307,7 @@ async function main(argv: string[]): Promise<number> {
     return 0;
   }
   if (values.help) {
-    process.stdout.write('usage: npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512] [--out docs/PERFORMANCE.md] [--json FILE] [--no-native] [--character FILE] [--character-only]\n');
+    process.stdout.write('usage: npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512] [--out docs/PERFORMANCE.md] [--json FILE] [--no-native] [--character FILE] [--character-only] [--clean-only]\n');
     return 0;
   }
   const charFile = characterPath(values.character);
@@ -308,12 +324,32 @@ async function main(argv: string[]): Promise<number> {
     process.stdout.write(section + '\n');
     if (values.out) {
       const path = values.out as string;
-      writeFileSync(path, spliceCharacterSection(existsSync(path) ? readFileSync(path, 'utf8') : '# Performance\n\n', section));
+      writeFileSync(path, spliceSection(existsSync(path) ? readFileSync(path, 'utf8') : '# Performance\n\n', 'Character target', section));
       process.stderr.write(`bench: wrote the Character target section of ${path}\n`);
     }
     return 0;
   }
   const sizes = String(values.sizes ?? '1000,10000,100000').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
+  if (values['clean-only']) {
+    const rows: Row[] = [];
+    for (const frames of sizes) {
+      const r = frames >= 100_000 ? Math.min(runs, 3) : runs;
+      for (const stage of ['infer', 'clean'] as const) {
+        const w = runWorker([stage, '--frames', String(frames), '--thread-count', '1', '--runs', String(r), '--model', modelDir, '--window', String(window)], 600_000);
+        const msMedian = median(w.ms);
+        rows.push({ stage: stage === 'infer' ? 'inference (WASM, 1 thread)' : 'foot clean-up (cleanFeet)', frames, threads: 1, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r });
+        process.stderr.write(`  ${rows[rows.length - 1].stage.padEnd(28)} ${String(frames).padStart(7)} frames: ${f1(msMedian).padStart(8)} ms\n`);
+      }
+    }
+    const section = cleanSection(rows);
+    process.stdout.write(section + '\n');
+    if (values.out) {
+      const path = values.out as string;
+      writeFileSync(path, spliceSection(existsSync(path) ? readFileSync(path, 'utf8') : '# Performance\n\n', 'Foot clean-up', section));
+      process.stderr.write(`bench: wrote the Foot clean-up section of ${path}\n`);
+    }
+    return 0;
+  }
   const threadList = String(values.threads ?? '1,2').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
   const meta = JSON.parse(readFileSync(join(modelDir, 'model.json'), 'utf8'));
   const dump = mkdtempSync(join(os.tmpdir(), 'tdcn-bench-'));
@@ -393,17 +429,7 @@ function markdown(rep: {
   L.push('| stage | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---:|---:|---:|---:|---:|');
   for (const r of rep.rows) L.push(`| ${r.stage} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
   L.push('');
-  const inf1 = rep.rows.filter((r) => r.stage.startsWith('inference') && r.threads === 1);
-  const cleanRows = rep.rows.filter((r) => r.stage.startsWith('foot clean-up'));
-  if (cleanRows.length && inf1.length) {
-    L.push('Foot clean-up (`sourceFootContacts` + `cleanFeet` of the copy onto the same target; `--clean-feet`, the page\'s *Clean feet*) against the network on the same clip (inference, 1 thread):', '');
-    L.push('| frames | clean-up ms | inference ms | clean-up / inference |', '|---:|---:|---:|---:|');
-    for (const c of cleanRows) {
-      const n = inf1.find((r) => r.frames === c.frames);
-      if (n) L.push(`| ${c.frames.toLocaleString('en')} | ${f1(c.msMedian)} | ${f1(n.msMedian)} | ${((100 * c.msMedian) / n.msMedian).toFixed(1)}% |`);
-    }
-    L.push('');
-  }
+  if (rep.rows.some((r) => r.stage.startsWith('foot clean-up'))) L.push(cleanSection(rep.rows));
   // Inference against native and the machine.
   const flops = nat?.flops?.flopsPerFrame, flopsW = nat?.flops?.flopsPerFrameWindowed;
   const mm = Array.isArray(nat?.matmul) ? nat!.matmul as MatmulEntry[] : [];
@@ -420,7 +446,7 @@ function markdown(rep: {
   if (!nat) L.push('', 'Native onnxruntime was not run (--no-native, or scripts/bench_native.py failed).');
   L.push('', '"WASM session" is the windowed onnxruntime-web runs alone (the inference rows above also build the features and decode the output); native runs the same windows of the same normalised input with onnxruntime\'s CPUExecutionProvider (scripts/bench_native.py). GFLOP/s = FLOPs per output frame (windowed) x frames / time.', '');
   L.push(characterSection(rep.characterResult, rep.runs));
-  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--model DIR` (default public/models/default), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default 512), `--out FILE` (this markdown), `--json FILE` (raw numbers), `--no-native`, `--character FILE` (default: the first of ../shared/characters/valid), `--character-only`. The two CPU cores of this machine are shared; run it on a quiet machine.');
+  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--model DIR` (default public/models/default), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default 512), `--out FILE` (this markdown), `--json FILE` (raw numbers), `--no-native`, `--character FILE` (default: the first of ../shared/characters/valid), `--character-only`, `--clean-only` (the foot clean-up against inference only, replacing that section). The two CPU cores of this machine are shared; run it on a quiet machine.');
   return L.join('\n');
 }
 

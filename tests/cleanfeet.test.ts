@@ -6,7 +6,7 @@
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import {
-  CANONICAL_JOINTS, cleanFeet, contactMetrics, copyRetarget, footSkate, hipHeight, importBvh, kneePop,
+  CANONICAL_JOINTS, cleanFeet, contactMetrics, copyRetarget, footSkate, height, hipHeight, importBvh, kneePop,
   motionPositions, presetRig, qfromAxisAngle, solveTwoBone, sourceFootContacts, twoBoneLeg, type Motion, type Skeleton,
 } from '../src/index.js';
 import { envelope } from '../src/retarget/cleanfeet.js';
@@ -164,6 +164,17 @@ describe('cleanFeet on a walking clip', () => {
         compared++;
       }
       expect(compared).toBeGreaterThan(F / 2);
+    }
+  });
+
+  it('barely moves a copy onto the source scaled uniformly (RMS / height below 0.1 %)', () => {
+    for (const sc of [0.8, 1.25]) {
+      const sk = { ...clip.skeleton, offsets: clip.skeleton.offsets.map((v) => v * sc) };
+      const cp = copyRetarget(clip, sk);
+      const a = motionPositions(cleanFeet(cp, c)), b = motionPositions(cp);
+      let e = 0;
+      for (let i = 0; i < a.length; i++) e += (a[i] - b[i]) ** 2;
+      expect(Math.sqrt(e / (a.length / 3)) / height(sk), `x${sc}`).toBeLessThan(1e-3);
     }
   });
 

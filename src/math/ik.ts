@@ -3,12 +3,16 @@
  * float64 scratch arrays, allocation-free.
  *
  * The knee bends in the leg's current plane: the hinge axis is the normal of the plane through hip, knee and
- * ankle as the pose has it, oriented to agree with the pose's own hinge reference (for the canonical legs the
- * thigh's x axis, about which a knee flexes). Only a (nearly) straight leg, whose plane is undefined, falls back
- * to the reference axis itself. The knee angle is set from the law of cosines, then the whole leg swings by
- * the minimal rotation that points the hip -> ankle line at the target, so the plane turns no more than the
- * target asks and the knee cannot flip to the other side of it.
+ * ankle as the pose has it, and the caller's hinge reference (cleanFeet: the mean of that normal over the clip,
+ * in the thigh's frame) says which side is forward. A knee bent backwards against the reference stays bent
+ * backwards; only a (nearly) straight leg, whose plane is undefined, uses the reference axis itself. The knee
+ * angle is set from the law of cosines, then the whole leg swings by the minimal rotation that points the
+ * hip -> ankle line at the target, so the plane turns no more than the target asks and the knee does not flip
+ * to the other side of it.
  */
+
+/** |(x, y[, z[, w]])| without Math.hypot (slow in V8 hot loops). */
+const len = (x: number, y: number, z = 0, w = 0): number => Math.sqrt(x * x + y * y + z * z + w * w);
 
 /** Below this |thigh x shin| / (|thigh| |shin|) (about 0.06 degrees) the leg is straight: use the reference axis. */
 const STRAIGHT = 1e-3;
@@ -66,10 +70,10 @@ export function solveTwoBone(leg: TwoBoneLeg, tx: number, ty: number, tz: number
   const { hip, knee, ankle, thigh, shin, hinge } = leg;
   const ux = knee[0] - hip[0], uy = knee[1] - hip[1], uz = knee[2] - hip[2]; // thigh vector
   const sx = ankle[0] - knee[0], sy = ankle[1] - knee[1], sz = ankle[2] - knee[2]; // shin vector
-  const l1 = Math.hypot(ux, uy, uz), l2 = Math.hypot(sx, sy, sz);
-  if (!(l1 > 0 && l2 > 0)) return Math.hypot(tx - ankle[0], ty - ankle[1], tz - ankle[2]);
+  const l1 = len(ux, uy, uz), l2 = len(sx, sy, sz);
+  if (!(l1 > 0 && l2 > 0)) return len(tx - ankle[0], ty - ankle[1], tz - ankle[2]);
   let nx = uy * sz - uz * sy, ny = uz * sx - ux * sz, nz = ux * sy - uy * sx;
-  const nn = Math.hypot(nx, ny, nz);
+  const nn = len(nx, ny, nz);
   const cosB = (ux * sx + uy * sy + uz * sz) / (l1 * l2);
   let beta: number; // current flexion (angle from the thigh's direction to the shin's about the axis)
   if (nn > STRAIGHT * l1 * l2) {
@@ -80,12 +84,12 @@ export function solveTwoBone(leg: TwoBoneLeg, tx: number, ty: number, tz: number
     // Straight leg: the reference axis, made perpendicular to the thigh.
     const d = (hinge[0] * ux + hinge[1] * uy + hinge[2] * uz) / l1;
     nx = hinge[0] - (d * ux) / l1; ny = hinge[1] - (d * uy) / l1; nz = hinge[2] - (d * uz) / l1;
-    const m = Math.hypot(nx, ny, nz) || 1;
+    const m = len(nx, ny, nz) || 1;
     nx /= m; ny /= m; nz /= m;
     beta = 0;
   }
   const dx = tx - hip[0], dy = ty - hip[1], dz = tz - hip[2];
-  const dist = Math.hypot(dx, dy, dz);
+  const dist = len(dx, dy, dz);
   const reach = Math.min(l1 + l2, Math.max(Math.abs(l1 - l2), dist));
   const c = Math.max(-1, Math.min(1, (reach * reach - l1 * l1 - l2 * l2) / (2 * l1 * l2)));
   // The knee stays on the side of the plane it is on: a knee bent backwards (beta < 0, as noisy captures and
@@ -99,13 +103,13 @@ export function solveTwoBone(leg: TwoBoneLeg, tx: number, ty: number, tz: number
   premul(shin, kw, kx, ky, kz);
   let ax = ux + tmp[0], ay = uy + tmp[1], az = uz + tmp[2]; // hip -> new ankle
   // 2. Thigh: the minimal rotation taking hip -> ankle onto hip -> target.
-  const la = Math.hypot(ax, ay, az);
+  const la = len(ax, ay, az);
   if (dist > 1e-9 && la > 1e-9) {
     const ex = ax / la, ey = ay / la, ez = az / la, fx = dx / dist, fy = dy / dist, fz = dz / dist;
     const dot = ex * fx + ey * fy + ez * fz;
     let qw = 1 + dot, qx = ey * fz - ez * fy, qy = ez * fx - ex * fz, qz = ex * fy - ey * fx;
     if (qw < 1e-9) { qw = 0; qx = nx; qy = ny; qz = nz; } // opposite: half a turn about the hinge
-    const qn = Math.hypot(qw, qx, qy, qz);
+    const qn = len(qw, qx, qy, qz);
     qw /= qn; qx /= qn; qy /= qn; qz /= qn;
     premul(thigh, qw, qx, qy, qz);
     premul(shin, qw, qx, qy, qz);
@@ -115,5 +119,5 @@ export function solveTwoBone(leg: TwoBoneLeg, tx: number, ty: number, tz: number
     ax = tmp[0]; ay = tmp[1]; az = tmp[2];
   }
   ankle[0] = hip[0] + ax; ankle[1] = hip[1] + ay; ankle[2] = hip[2] + az;
-  return Math.hypot(tx - ankle[0], ty - ankle[1], tz - ankle[2]);
+  return len(tx - ankle[0], ty - ankle[1], tz - ankle[2]);
 }

@@ -9,17 +9,18 @@
  * contact metrics use. Per leg and frame:
  * 1. Pins. During each contact interval of the source's foot (ankle) or toe joint, the output's joint is
  *    pinned: horizontally where the retarget put it when the contact began, moved on by `slide` times the
- *    source's own (box-smoothed, `pathSmoothSeconds`) horizontal slide since then, scaled by min(k, 1) (a
- *    smaller target slides proportionally less; a larger one never more than the source did); vertically at k
- *    times the source's (smoothed) height, so on the target floor where the source is on its floor, never
- *    below it. The correction (pin minus the joint's own path) fades in before and out after each interval
- *    with a smoothstep over `blendSeconds`, so the joint joins and leaves its pin without a jump. A pinned
- *    toe without a pinned heel pulls the ankle to foot length from the toe.
+ *    source's own horizontal slide since then scaled by k (as the copy scales it), box-smoothed over
+ *    `pathSmoothSeconds` so the capture's jitter is not followed; vertically at k times the source's
+ *    (smoothed) height, so on the target floor where the source is on its floor, never below it. The
+ *    correction (pin minus the joint's own path) fades in before and out after each interval with a
+ *    smoothstep over `blendSeconds`, so the joint joins and leaves its pin without a jump. A pinned toe
+ *    without a pinned heel pulls the ankle to foot length from the toe.
  * 2. Floor. Outside the pins, a leg whose ankle or toe goes below the target floor is lifted by a smooth
  *    envelope of how far it goes below (never less than that), so every foot and toe joint stays at or above
  *    the floor at every frame.
- * 3. Hips. Where a target is beyond `reach` x the leg's length from the hip, the hips come down, vertically
- *    only, by a smooth envelope of the drop needed (never less than needed).
+ * 3. Hips. Where a target is beyond `reach` x the leg's length from the hip (and beyond the leg's own
+ *    extension in the pose), the hips come down, vertically only, by a smooth envelope of the drop needed
+ *    (never less than needed, at most half a leg).
  * 4. IK. Analytic two-bone IK (src/math/ik.ts) puts the ankle on its target with the knee in the leg's current
  *    plane; the foot keeps its world orientation (its orientation to the floor) except for the turn that points
  *    it at a pinned toe, or lifts a toe that would go below the floor. The toe's local rotation is kept.
@@ -33,6 +34,9 @@ import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion } from '../skeleton/types.js';
 import { FOOT_NAMES, floorHeight, footContacts } from '../metrics/index.js';
 
+/** |(x, y[, z[, w]])| without Math.hypot (slow in V8 hot loops). */
+const len = (x: number, y: number, z = 0, w = 0): number => Math.sqrt(x * x + y * y + z * z + w * w);
+
 /** What the clean-up needs from the source: its contacts, foot positions, floor and hip height. */
 export interface SourceFootContacts {
   frameCount: number;
@@ -45,8 +49,6 @@ export interface SourceFootContacts {
   floor: number;
   /** hipHeight(source skeleton), cm. */
   hipHeight: number;
-  /** height(source skeleton), cm. */
-  height: number;
 }
 
 /**
@@ -64,28 +66,28 @@ export function sourceFootContacts(source: Motion, positions?: Float32Array, con
     const j = CANONICAL_JOINTS.indexOf(name);
     for (let f = 0; f < F; f++) for (let i = 0; i < 3; i++) feet[(f * 4 + k) * 3 + i] = p[(f * J + j) * 3 + i];
   });
-  return { frameCount: F, fps: source.fps, contacts: c, feet, floor: floorHeight(p, J), hipHeight: hipHeight(source.skeleton), height: height(source.skeleton) };
+  return { frameCount: F, fps: source.fps, contacts: c, feet, floor: floorHeight(p, J), hipHeight: hipHeight(source.skeleton) };
 }
 
 /** Options of {@link cleanFeet}. */
 export interface CleanFeetOptions {
-  /** Seconds of the smoothstep blend into and out of each pin (default 0.2). */
+  /** Seconds of the smoothstep blend into and out of each pin (default 0.4). */
   blendSeconds?: number;
-  /** Radius in seconds of the envelopes of the floor lift and of the hip drop (default 0.25). */
+  /** Radius in seconds of the envelopes of the floor lift and of the hip drop (default 0.1). */
   smoothSeconds?: number;
   /**
-   * Fraction of the source's own horizontal slide during a contact that a pin follows, in the source's
-   * centimetres times min(k, 1) (default 1; 0 = one fixed point per contact).
+   * Fraction of the source's own horizontal slide during a contact (scaled by k) that a pin follows (default 1:
+   * a copy onto a uniformly scaled source is kept; 0 = one fixed point per contact).
    */
   slide?: number;
   /** Radius in seconds of the box smoothing of the source's path that a pin follows (default 0.05). */
   pathSmoothSeconds?: number;
-  /** Fraction of thigh + shin the IK may stretch to before the hips come down (default 0.995). */
+  /** Fraction of thigh + shin the IK may stretch to (beyond the pose's own extension) before the hips come down (default 0.99). */
   reach?: number;
 }
 
 /** Default options (docs/ARCHITECTURE.md, "Foot clean-up"). */
-export const CLEAN_FEET_DEFAULTS: Required<CleanFeetOptions> = { blendSeconds: 0.2, smoothSeconds: 0.1, slide: 1, pathSmoothSeconds: 0.05, reach: 1 };
+export const CLEAN_FEET_DEFAULTS: Required<CleanFeetOptions> = { blendSeconds: 0.4, smoothSeconds: 0.1, slide: 1, pathSmoothSeconds: 0.05, reach: 0.99 };
 
 const idx = (n: string) => CANONICAL_JOINTS.indexOf(n);
 const LEGS = [
@@ -152,8 +154,7 @@ function pins(src: SourceFootContacts, col: number, own: Float64Array, k: number
     if (!c[a * 4 + col] || (a > 0 && c[(a - 1) * 4 + col])) continue;
     let b = a;
     while (b + 1 < F && c[(b + 1) * 4 + col]) b++;
-    // The pin's horizontal path: the source's own steps (smoothed), times slide x min(k, 1): scaled down onto a
-    // smaller target like the copy, never stretched onto a larger one (a slide is removed, not enlarged).
+    // The pin's horizontal path: the source's own (smoothed) steps times slide x k, as the copy scales them.
     // The source's path over the interval, box-smoothed (radius `smooth`, symmetric, shrinking to 0 at the
     // interval's ends) so the capture's jitter does not become the pin's.
     const n = b - a + 1;
@@ -169,7 +170,7 @@ function pins(src: SourceFootContacts, col: number, own: Float64Array, k: number
       const s = (t - a) * 3;
       if (t > a) {
         const sx = sm[s] - sm[s - 3], sz = sm[s + 2] - sm[s - 1];
-        const g = slide * Math.min(k, 1);
+        const g = slide * k;
         px += g * sx; pz += g * sz;
       }
       d[0] = px - own[t * 3];
@@ -215,12 +216,12 @@ function addRotated(out: Float64Array, o: number, p: ArrayLike<number>, ip: numb
 
 /** q = (minimal rotation taking direction a onto direction b) * q; a, b need not be unit. */
 function turnTowards(q: Float64Array, ax: number, ay: number, az: number, bx: number, by: number, bz: number): void {
-  const la = Math.hypot(ax, ay, az), lb = Math.hypot(bx, by, bz);
+  const la = len(ax, ay, az), lb = len(bx, by, bz);
   if (!(la > 1e-9 && lb > 1e-9)) return;
   ax /= la; ay /= la; az /= la; bx /= lb; by /= lb; bz /= lb;
   let w = 1 + ax * bx + ay * by + az * bz, x = ay * bz - az * by, y = az * bx - ax * bz, z = ax * by - ay * bx;
   if (w < 1e-9) return; // opposite directions: no unique turn; leave the foot as it is
-  const n = Math.hypot(w, x, y, z);
+  const n = len(w, x, y, z);
   w /= n; x /= n; y /= n; z /= n;
   const qw = q[0], qx = q[1], qy = q[2], qz = q[3];
   q[0] = w * qw - x * qx - y * qy - z * qz;
@@ -273,7 +274,7 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
     const lift = envelope(deficit, smooth);
     const ankle = pins(contacts, L.footCol, A, k, floorT, o.slide, blend, pathSmooth);
     const toe = pins(contacts, L.toeCol, T, k, floorT, o.slide, blend, pathSmooth);
-    const footLen = Math.hypot(off[L.toe * 3], off[L.toe * 3 + 1], off[L.toe * 3 + 2]);
+    const footLen = len(off[L.toe * 3], off[L.toe * 3 + 1], off[L.toe * 3 + 2]);
     const target = new Float64Array(F * 3), toeGoal = new Float64Array(F * 3);
     for (let f = 0; f < F; f++) {
       const w = ankle.weight[f], i = f * 3;
@@ -285,7 +286,7 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
       for (let c = 0; c < 3; c++) toeGoal[i + c] = T[i + c] + toe.delta[i + c];
       if (wt > 0 && w < 1) { // a planted toe holds the ankle at foot length from it
         const tx = toeGoal[i], ty = toeGoal[i + 1], tz = toeGoal[i + 2];
-        const d = Math.hypot(x - tx, y - ty, z - tz) || 1;
+        const d = len(x - tx, y - ty, z - tz) || 1;
         const m = wt * (1 - w);
         x += m * (tx + ((x - tx) * footLen) / d - x);
         y += m * (ty + ((y - ty) * footLen) / d - y);
@@ -306,10 +307,10 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
       const tx = 2 * (y * nz - z * ny), ty = 2 * (z * nx - x * nz), tz = 2 * (x * ny - y * nx);
       hx += nx + w * tx + (y * tz - z * ty); hy += ny + w * ty + (z * tx - x * tz); hz += nz + w * tz + (x * ty - y * tx);
     }
-    const hn = Math.hypot(hx, hy, hz);
+    const hn = len(hx, hy, hz);
     const hinge = hn > 0 ? [hx / hn, hy / hn, hz / hn] : [1, 0, 0];
-    const legLen = Math.hypot(off[L.knee * 3], off[L.knee * 3 + 1], off[L.knee * 3 + 2])
-      + Math.hypot(off[L.foot * 3], off[L.foot * 3 + 1], off[L.foot * 3 + 2]);
+    const legLen = len(off[L.knee * 3], off[L.knee * 3 + 1], off[L.knee * 3 + 2])
+      + len(off[L.foot * 3], off[L.foot * 3 + 1], off[L.foot * 3 + 2]);
     return { L, U, K, A, T, Gt, Gk, Gf, target, toe, toeGoal, legLen, hinge };
   });
 
@@ -320,8 +321,11 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
     for (let f = 0; f < F; f++) {
       const i = f * 3;
       const dx = g.target[i] - g.U[i], dy = g.target[i + 1] - g.U[i + 1], dz = g.target[i + 2] - g.U[i + 2];
-      if (dx * dx + dy * dy + dz * dz <= R * R) continue;
-      const h = -dy - Math.sqrt(Math.max(0, R * R - dx * dx - dz * dz));
+      // Never less than the leg's own extension in the pose: the hips come down for what the clean-up asks.
+      const own = len(g.A[i] - g.U[i], g.A[i + 1] - g.U[i + 1], g.A[i + 2] - g.U[i + 2]);
+      const Rf = Math.max(R, Math.min(own, g.legLen));
+      if (dx * dx + dy * dy + dz * dz <= Rf * Rf) continue;
+      const h = -dy - Math.sqrt(Math.max(0, Rf * Rf - dx * dx - dz * dz));
       need[f] = Math.max(need[f], Math.min(cap, Math.max(0, h)));
     }
   }
@@ -337,8 +341,8 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
     for (let side = 0; side < 2; side++) {
       const g = legs[side];
       const { L, U, K, A, T, target, toe, toeGoal } = g;
-      const moved = Math.hypot(target[i] - A[i], target[i + 1] - A[i + 1], target[i + 2] - A[i + 2]);
-      const toeMoved = toe.weight[f] > 0 && Math.hypot(toe.delta[i], toe.delta[i + 1], toe.delta[i + 2]) > SAME;
+      const moved = len(target[i] - A[i], target[i + 1] - A[i + 1], target[i + 2] - A[i + 2]);
+      const toeMoved = toe.weight[f] > 0 && len(toe.delta[i], toe.delta[i + 1], toe.delta[i + 2]) > SAME;
       if (h === 0 && moved <= SAME && !toeMoved && T[i + 1] >= floorT) continue;
       for (let c = 0; c < 3; c++) {
         const dy = c === 1 ? h : 0;
@@ -357,8 +361,8 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
       addRotated(t, 0, ZERO3, 0, gf, 0, off, L.toe * 3); // ankle -> toe now
       const below = floorT - (leg.ankle[1] + t[1]);
       if (below > 0) {
-        const len = Math.hypot(t[0], t[1], t[2]), wy = Math.max(-len, floorT - leg.ankle[1]);
-        const hz = Math.hypot(t[0], t[2]), s = hz > 1e-9 ? Math.sqrt(len * len - wy * wy) / hz : 0;
+        const tl = len(t[0], t[1], t[2]), wy = Math.max(-tl, floorT - leg.ankle[1]);
+        const hz = len(t[0], t[2]), s = hz > 1e-9 ? Math.sqrt(tl * tl - wy * wy) / hz : 0;
         turnTowards(gf, t[0], t[1], t[2], t[0] * s, wy, t[2] * s);
       }
       // Locals: thigh under the (unchanged) hips, shin under the thigh, foot under the shin.
