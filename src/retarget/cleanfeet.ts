@@ -32,7 +32,8 @@ import { motionPositions } from '../math/fk.js';
 import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion } from '../skeleton/types.js';
-import { FOOT_NAMES, floorHeight, footContacts } from '../metrics/index.js';
+import { FOOT_JOINT_NAMES } from '../contract.js';
+import { floorHeight, footContacts } from '../metrics/index.js';
 
 /** |(x, y[, z[, w]])| without Math.hypot (slow in V8 hot loops). */
 const len = (x: number, y: number, z = 0, w = 0): number => Math.sqrt(x * x + y * y + z * z + w * w);
@@ -62,7 +63,7 @@ export function sourceFootContacts(source: Motion, positions?: Float32Array, con
   const J = source.skeleton.parents.length, F = source.frameCount;
   const c = contacts ?? footContacts(p, height(source.skeleton), source.fps, J);
   const feet = new Float32Array(F * 12);
-  FOOT_NAMES.forEach((name, k) => {
+  FOOT_JOINT_NAMES.forEach((name, k) => {
     const j = CANONICAL_JOINTS.indexOf(name);
     for (let f = 0; f < F; f++) for (let i = 0; i < 3; i++) feet[(f * 4 + k) * 3 + i] = p[(f * J + j) * 3 + i];
   });
