@@ -313,7 +313,7 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
     if present:
         src = ((report or {}).get("options") or {}).get("sources", "DIR")
         L += ["## Figures", "", f"Made by `npm run evaluate -- --sources {src} --out docs/results/report.json --plots docs` "
-              "(scripts/plots.py draws them from the report's series).", ""]
+              "(tools/eval/plots.py draws them from the report's series).", ""]
         for p, t in present:
             L += [f"![{t}]({p})", "", t, ""]
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `npm test`: every test suite of the project, in one command.
 #   1. the Python environment (.venv) and the training data (.cache/data), made when missing;
-#   2. static checks: the TypeScript type check of src/, web/, scripts/ and tests/ (tsconfig.json), the library
+#   2. static checks: the TypeScript type check of src/, web/, scripts/, tools/ and tests/ (tsconfig.json), the library
 #      alone without DOM types (tsconfig.build.json), and the Python lint (ruff, ruff.toml);
 #   3. TypeScript unit and parity tests (Vitest, Node);
 #   4. Python tests of the training package (pytest);

@@ -1,5 +1,5 @@
 /**
- * `npm run evaluate` (scripts/evaluate.ts, src/eval/core.ts, scripts/peers/three-retarget.ts) on two short clips
+ * `npm run evaluate` (tools/eval/evaluate.ts, core.ts, markdown.ts, three-retarget.ts) on two short clips
  * cut from the real files, with the tiny (untrained) model: the report schema, copy's zero MSE_h against itself,
  * exact answers where they are known (copy and three.js on uniformly scaled targets, three.js with the rest-pose
  * correction against copy), a broken file under `skipped`, and the command line end to end.
@@ -14,11 +14,11 @@ import { parseBvh, writeBvh } from '../src/bvh/index.js';
 import { importBvh } from '../src/io.js';
 import { mseHLong } from '../src/metrics/index.js';
 import { presetRig } from '../src/skeleton/presets.js';
-import {
-  canonicalPositions, markdownTables, pairContext, pairMetrics, perJointMseH, perJointPoseMseH, scaledSkeleton, uniformExact,
-} from '../src/eval/core.js';
-import { runEvaluate, type EvaluateReport } from '../scripts/evaluate.js';
-import { loadThreeSource, threeRetarget } from '../scripts/peers/three-retarget.js';
+import { motionPositions } from '../src/index.js';
+import { pairContext, pairMetrics, perJointMseH, perJointPoseMseH, scaledSkeleton, uniformExact } from '../tools/eval/core.js';
+import { runEvaluate, type EvaluateReport } from '../tools/eval/evaluate.js';
+import { markdownTables } from '../tools/eval/markdown.js';
+import { loadThreeSource, threeRetarget } from '../tools/eval/three-retarget.js';
 import { readData } from './helpers/data.js';
 import { humanoid, RIG_FAMILIES, rigBvh } from './helpers/rigs.js';
 
@@ -148,7 +148,7 @@ describe('evaluation core', () => {
     const src = importBvh(cut('test.bvh', 90), { fileName: 'a.bvh' }).clip;
     const target = scaledSkeleton(src.skeleton, 1.25);
     const ctx = pairContext(src, target, { uniformScale: 1.25 });
-    const exact = canonicalPositions(uniformExact(src, target, 1.25));
+    const exact = motionPositions(uniformExact(src, target, 1.25));
     const m = pairMetrics(ctx, exact);
     expect(m.uniform_scale_err).toBeLessThan(1e-6);
     expect(m.mse_h_long).toBeLessThan(1e-6);
@@ -198,7 +198,7 @@ describe('evaluation core', () => {
 describe('npm run evaluate (command line)', () => {
   it('runs on a folder, prints the tables and writes report.json', () => {
     const out = join(dir, 'report.json');
-    const r = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'scripts', 'evaluate.ts'),
+    const r = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'tools', 'eval', 'evaluate.ts'),
       '--sources', dir, '--methods', 'copy,three', '--targets', 'child', '--no-cycle', '--no-uniform', '--out', out, '--quiet'], {
       encoding: 'utf8', cwd: REPO, timeout: 60_000,
     });
@@ -210,7 +210,7 @@ describe('npm run evaluate (command line)', () => {
     expect(Object.keys(json.methods)).toEqual(['copy', 'three']);
     expect(json.clips).toHaveLength(4);
     expect(json.skipped[0].file).toBe('broken.bvh');
-    const bad = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'scripts', 'evaluate.ts'), '--methods', 'nope', '--sources', dir], { encoding: 'utf8', cwd: REPO });
+    const bad = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'tools', 'eval', 'evaluate.ts'), '--methods', 'nope', '--sources', dir], { encoding: 'utf8', cwd: REPO });
     expect(bad.status).toBe(2);
     expect(bad.stderr).toMatch(/unknown method/);
   });
@@ -234,7 +234,7 @@ describe('the three.js peer is honest (issue 9, section 5)', () => {
       console.warn = () => { warnings++; };
       try {
         const own = threeRetarget(src, imp.rig);
-        const want = canonicalPositions(imp.clip);
+        const want = motionPositions(imp.clip);
         let worst = 0;
         for (let k = 0; k < want.length; k++) worst = Math.max(worst, Math.abs(own.positions[k] - want[k]));
         expect(worst, RIG_FAMILIES[i].name).toBeLessThan(1e-3);

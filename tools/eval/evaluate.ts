@@ -12,7 +12,7 @@
  * - `tdcn`: the network (public/models/default, or --model DIR), onnxruntime-web WASM under Node;
  * - `copy`: the classical reference of DESIGN.md (canonical rotations copied, root x hip-height ratio);
  * - `three`: three.js SkeletonUtils.retargetClip with names mapped and the hip scaled by the hip-height ratio;
- * - `three-aligned`: the same plus `localOffsets` for the rest-pose difference (scripts/peers/three-retarget.ts);
+ * - `three-aligned`: the same plus `localOffsets` for the rest-pose difference (tools/eval/three-retarget.ts);
  * - `tdcn-clean`, `copy-clean`: those outputs after the library's contact-aware foot clean-up (cleanFeet,
  *   src/retarget/cleanfeet.ts: pinned contacts, floor, leg IK; an option, not part of the paper), with the
  *   source's contacts.
@@ -21,7 +21,7 @@
  * markdown table goes to stdout, the JSON report (schema in README.md, "Evaluation") to --out. A file that
  * cannot be read or mapped is listed under `skipped` with the reason and the run goes on; so is a (clip,
  * target, method) a method fails on, including a three.js run that prints a warning or whose output stands still
- * while the source moves (scripts/peers/three-retarget.ts). Targets with the source's own skeleton are left out, and targets with
+ * while the source moves (tools/eval/three-retarget.ts). Targets with the source's own skeleton are left out, and targets with
  * the same skeleton as an earlier one are merged (`targets[].aliases`).
  */
 import { spawnSync } from 'node:child_process';
@@ -30,24 +30,20 @@ import { tmpdir } from 'node:os';
 import { basename, dirname, join, relative, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
-import { parseBvh, writeBvh, type BvhFile } from '../src/bvh/index.js';
-import { importParsedBvh, rigFromBvh, type ImportedClip } from '../src/io.js';
-import { loadBundle } from '../src/model/bundle.js';
-import { createRetargeter, type Retargeter } from '../src/model/retargeter.js';
-import { copyRetarget } from '../src/retarget/copy.js';
-import { cleanFeet, sourceFootContacts, type CleanFeetOptions, type SourceFootContacts } from '../src/retarget/cleanfeet.js';
-import { CANONICAL_JOINTS } from '../src/skeleton/canonical.js';
-import { height, hipHeight as hipHeightOf } from '../src/skeleton/height.js';
-import { TARGET_PRESETS, presetRig } from '../src/skeleton/presets.js';
-import { scaleRig } from '../src/skeleton/proportions.js';
-import type { CanonicalRig, Motion, Skeleton } from '../src/skeleton/types.js';
 import {
-  UNIFORM_SCALES, canonicalPositions, definitions, markdownTables, pairContext, pairMetrics, scaledSkeleton, summariseBy,
-  summariseMethods, type ClipRow, type MethodSummary, type PairContext,
-} from '../src/eval/core.js';
-import { loadThreeSource, threeRetarget, type ThreeSource } from './peers/three-retarget.js';
+  CANONICAL_JOINTS, TARGET_PRESETS, UNIFORM_SCALES, cleanFeet, copyRetarget, createRetargeter, height,
+  hipHeight as hipHeightOf, importParsedBvh, loadBundle, motionPositions, parseBvh, presetRig, rigFromBvh, scaleRig,
+  sourceFootContacts, writeBvh, type BvhFile, type CanonicalRig, type CleanFeetOptions, type ImportedClip, type Motion,
+  type Retargeter, type Skeleton, type SourceFootContacts,
+} from '../../src/index.js';
+import {
+  definitions, pairContext, pairMetrics, scaledSkeleton, summariseBy, summariseMethods, type ClipRow, type MethodSummary,
+  type PairContext,
+} from './core.js';
+import { markdownTables } from './markdown.js';
+import { loadThreeSource, threeRetarget, type ThreeSource } from './three-retarget.js';
 
-export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..');
+export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const DEFAULT_MODEL = join(REPO, 'public', 'models', 'default');
 export const ALL_METHODS = ['tdcn', 'copy', 'tdcn-clean', 'copy-clean', 'three', 'three-aligned'] as const;
 export type Method = (typeof ALL_METHODS)[number];
@@ -71,7 +67,7 @@ export interface EvaluateOptions {
   scales?: readonly number[];
   /** Cycle error A -> B -> A for tdcn and copy (default true). */
   cycle?: boolean;
-  /** Collect the series scripts/plots.py draws, for this many clips onto this target. */
+  /** Collect the series tools/eval/plots.py draws, for this many clips onto this target. */
   plotClips?: number;
   plotTarget?: string;
   /** Progress lines (stderr). */
@@ -298,7 +294,7 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
 
   for (const src of sources) {
     const clip = src.imp.clip;
-    const sourcePositions = canonicalPositions(clip);
+    const sourcePositions = motionPositions(clip);
     let three: ThreeSource | null = null;
     let threeError: string | null = null;
     if (methods.some((m) => m.startsWith('three'))) {
@@ -333,19 +329,19 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
             copyRetarget(clip, job.skeleton); // timed again here; ctx holds the same result (the reference)
             positions = ctx.refPositions;
             ms = performance.now() - ta;
-            if (doCycle && job.kind === 'target') cycle = canonicalPositions(copyRetarget(ctx.copy, clip.skeleton));
+            if (doCycle && job.kind === 'target') cycle = motionPositions(copyRetarget(ctx.copy, clip.skeleton));
           } else if (method === 'copy-clean' || method === 'tdcn-clean') {
             const base = method === 'copy-clean' ? { motion: ctx.copy, ms: 0 } : await runTdcn();
             const tl = performance.now();
-            positions = canonicalPositions(cleanFeet(base.motion, feet!, opts.cleanFeet));
+            positions = motionPositions(cleanFeet(base.motion, feet!, opts.cleanFeet));
             ms = base.ms + (performance.now() - tl);
           } else if (method === 'tdcn') {
             const r = await runTdcn();
-            positions = canonicalPositions(r.motion);
+            positions = motionPositions(r.motion);
             ms = r.ms;
             if (doCycle && job.kind === 'target') {
               const back = await retargeter!.retarget(r.motion, clip.skeleton, { windowSize: opts.window });
-              cycle = canonicalPositions(back.motion);
+              cycle = motionPositions(back.motion);
             }
           } else {
             if (!three) throw new Error(threeError ?? 'three.js could not read the source');
@@ -492,11 +488,11 @@ export async function main(argv: string[]): Promise<number> {
       const tmp = keep ? null : mkdtempSync(join(tmpdir(), 'tdcn-plots-'));
       const dataPath = keep ?? join(tmp!, 'plots.json');
       writeFileSync(dataPath, JSON.stringify({ model: rest.model, methods: rest.methods, plots }) + '\n');
-      const r = spawnSync(python(), [join(REPO, 'scripts', 'plots.py'), '--data', dataPath, '--out-dir', plotsDir], {
+      const r = spawnSync(python(), [join(REPO, 'tools', 'eval', 'plots.py'), '--data', dataPath, '--out-dir', plotsDir], {
         stdio: ['ignore', 'inherit', 'inherit'], env: { ...process.env, OMP_WAIT_POLICY: 'PASSIVE', MPLBACKEND: 'Agg' },
       });
       if (tmp) rmSync(tmp, { recursive: true, force: true });
-      if (r.status !== 0) process.stderr.write(`evaluate: scripts/plots.py failed (${r.error?.message ?? `exit ${r.status}`}); the report is complete\n`);
+      if (r.status !== 0) process.stderr.write(`evaluate: tools/eval/plots.py failed (${r.error?.message ?? `exit ${r.status}`}); the report is complete\n`);
     }
   }
   return 0;

@@ -29,19 +29,17 @@
  * renamed with them, and the `names` map is built from the library's mapping through those names.
  *
  * Honest results: a run during which three.js prints any warning or error, or whose output does not move while
- * the source does, throws with the reason (scripts/evaluate.ts lists it under `skipped`), so it never counts
+ * the source does, throws with the reason (tools/eval/evaluate.ts lists it under `skipped`), so it never counts
  * as a result.
  *
- * three.js stays out of src/: this file is only used by scripts/evaluate.ts and the tests.
+ * three.js stays out of src/: this file is only used by tools/eval/evaluate.ts and the tests.
  */
 import * as THREE from 'three';
 import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
 import * as SkeletonUtils from 'three/addons/utils/SkeletonUtils.js';
-import { CANONICAL_JOINTS } from '../../src/skeleton/canonical.js';
-import { motionToCanonical } from '../../src/skeleton/canonicalise.js';
-import { height, hipHeight } from '../../src/skeleton/height.js';
-import { forwardKinematics } from '../../src/math/fk.js';
-import type { CanonicalRig, Motion } from '../../src/skeleton/types.js';
+import {
+  CANONICAL_JOINTS, forwardKinematics, height, hipHeight, motionToCanonical, type CanonicalRig, type Motion,
+} from '../../src/index.js';
 
 const J = CANONICAL_JOINTS.length;
 

@@ -1,8 +1,8 @@
 """Figures of `npm run evaluate -- ... --plots docs` (matplotlib, Agg; no display needed).
 
-    .venv/bin/python scripts/plots.py --data report.plots.json [--out-dir docs]
+    .venv/bin/python tools/eval/plots.py --data report.plots.json [--out-dir docs]
 
-The data file is written by scripts/evaluate.ts next to its report (``<report>.plots.json``): the model, the
+The data file is written by tools/eval/evaluate.ts next to its report (``<report>.plots.json``): the model, the
 per-method averages (with the per-joint MSE_h) and, for a few clips retargeted onto one target, the root
 trajectories, the foot heights and the source's foot contacts. Writes:
 

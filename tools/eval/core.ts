@@ -1,6 +1,6 @@
 /**
  * The evaluation protocol of DESIGN.md ("Evaluation protocol") on canonical clips, without three.js or I/O:
- * what `npm run evaluate` (scripts/evaluate.ts) computes for every (clip, target, method).
+ * what `npm run evaluate` (tools/eval/evaluate.ts) computes for every (clip, target, method).
  *
  * Every method's output is compared as world positions `[F, 22, 3]` in cm of the canonical joints:
  * - MSE_h short and long against the copy reference on the same target (src/metrics, docs/ARCHITECTURE.md);
@@ -14,25 +14,13 @@
  * Positions of the source are the canonical FK of the canonical clip (which equals the file's own world positions
  * of every mapped joint, docs/ARCHITECTURE.md "Canonicalisation").
  */
-import { motionPositions } from '../math/fk.js';
-import { copyRetarget } from '../retarget/copy.js';
 import {
   BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW,
-  UNIFORM_SCALES,
-} from '../contract.js';
-import { height, hipHeight } from '../skeleton/height.js';
-import type { Motion, Skeleton } from '../skeleton/types.js';
-import {
-  contactMetrics, footContacts, footSkate, kneePop, mseHLong, mseHShort, rmsError, smoothnessRatio,
-} from '../metrics/index.js';
+  UNIFORM_SCALES, contactMetrics, copyRetarget, footContacts, footSkate, height, hipHeight, kneePop, motionPositions,
+  mseHLong, mseHShort, rmsError, smoothnessRatio, type Motion, type Skeleton,
+} from '../../src/index.js';
 
 export const J = CANONICAL_JOINTS.length;
-/** The scales of the uniform-scale test (contract/protocol.json), for the evaluation's callers. */
-export { UNIFORM_SCALES };
-
-/** World positions `[F, 22, 3]` (cm) of a canonical motion. */
-export const canonicalPositions: (m: Motion) => Float32Array = motionPositions;
-
 /** A canonical skeleton scaled uniformly by s (all offsets times s). */
 export function scaledSkeleton(s: Skeleton, k: number): Skeleton {
   return { names: s.names, parents: s.parents, offsets: s.offsets.map((v) => v * k), endSites: s.endSites?.map((e) => (e ? e.map((v) => v * k) : null)) };
@@ -80,11 +68,11 @@ export interface PairContext {
 
 /** Build the comparison context of a source clip and a target skeleton (the copy reference is computed here). */
 export function pairContext(source: Motion, target: Skeleton, options: { uniformScale?: number; sourcePositions?: Float32Array; contacts?: Uint8Array } = {}): PairContext {
-  const sourcePositions = options.sourcePositions ?? canonicalPositions(source);
+  const sourcePositions = options.sourcePositions ?? motionPositions(source);
   const sourceHeight = height(source.skeleton);
   const contacts = options.contacts ?? footContacts(sourcePositions, sourceHeight, source.fps);
   const copy = copyRetarget(source, target);
-  const refPositions = canonicalPositions(copy);
+  const refPositions = motionPositions(copy);
   const skate = footSkate(sourcePositions, contacts, source.fps);
   const ctx: PairContext = {
     fps: source.fps, frames: source.frameCount, sourcePositions, sourceHeight, contacts, copy, refPositions,
@@ -92,7 +80,7 @@ export function pairContext(source: Motion, target: Skeleton, options: { uniform
     hipRatio: hipHeight(target) / hipHeight(source.skeleton), sourceKneePopDeg: kneePop(sourcePositions),
     sourceSkateCmPerS: skate.cmPerS, contactFrames: skate.contactFrames,
   };
-  if (options.uniformScale !== undefined) ctx.exactPositions = canonicalPositions(uniformExact(source, target, options.uniformScale));
+  if (options.uniformScale !== undefined) ctx.exactPositions = motionPositions(uniformExact(source, target, options.uniformScale));
   return ctx;
 }
 
@@ -352,58 +340,4 @@ export function definitions(): Record<string, string | number> {
     averages: 'methods.*: means over the target rows (uniform rows only for uniform_scale_err); foot skate over rows with contact frames',
     short_window: SHORT_WINDOW,
   };
-}
-
-// ------------------------------------------------------------------------------------------------ markdown
-
-/** A number for a table: 3 significant digits, '-' for null/NaN. */
-export function fmt(x: number | null | undefined, digits = 3): string {
-  if (x === null || x === undefined || !Number.isFinite(x)) return '-';
-  if (x === 0) return '0';
-  const a = Math.abs(x);
-  if (a >= 1e4 || a < 1e-3) return x.toExponential(digits - 1);
-  return x.toPrecision(digits).replace(/(\.\d*?)0+$/, '$1').replace(/\.$/, '');
-}
-
-/** The markdown tables `npm run evaluate` prints: averages per method, per target and per clip. */
-export function markdownTables(report: {
-  methods: Record<string, MethodSummary>; clips: ClipRow[]; skipped: { file: string; reason: string; method?: string; target?: string }[];
-}): string {
-  const methods = Object.keys(report.methods);
-  const lines: string[] = [];
-  lines.push('| method | pairs | MSE_h short | MSE_h long | MSE_h pose | foot skate cm/s (source) | uniform-scale err | cycle err | smoothness | ms / 1k frames |');
-  lines.push('|---|---|---|---|---|---|---|---|---|---|');
-  for (const m of methods) {
-    const s = report.methods[m];
-    lines.push(`| ${m} | ${s.pairs} | ${fmt(s.mse_h_short)} | ${fmt(s.mse_h_long)} | ${fmt(s.mse_h_pose)} | ${fmt(s.foot_skate_cm_s)} (${fmt(s.foot_skate_source_cm_s)}) | ${fmt(s.uniform_scale_err)} | ${fmt(s.cycle_err)} | ${fmt(s.smoothness)} | ${s.frames ? fmt((s.ms * 1000) / s.frames) : '-'} |`);
-  }
-  lines.push('', '| method | foot penetration cm mean / max | below floor frac mean / max | contact height err cm | knee pop deg (source) | knee pop ratio mean / max |');
-  lines.push('|---|---|---|---|---|---|');
-  for (const m of methods) {
-    const s = report.methods[m];
-    lines.push(`| ${m} | ${fmt(s.foot_penetration_cm)} / ${fmt(s.foot_penetration_max_cm)} | ${fmt(s.foot_below_floor_frac)} / ${fmt(s.foot_below_floor_frac_max)} | ${fmt(s.contact_height_err_cm)} | ${fmt(s.knee_pop_deg)} (${fmt(s.knee_pop_source_deg)}) | ${fmt(s.knee_pop_ratio)} / ${fmt(s.knee_pop_ratio_max)} |`);
-  }
-  const table = (key: 'target' | 'file', title: string) => {
-    const by = summariseBy(report.clips, key, methods);
-    lines.push('', `| ${title} | ${methods.map((m) => `${m} MSE_h short / long`).join(' | ')} | ${methods.map((m) => `${m} skate`).join(' | ')} |`);
-    lines.push(`|---|${methods.map(() => '---|').join('')}${methods.map(() => '---|').join('')}`);
-    for (const [k, v] of Object.entries(by)) {
-      lines.push(`| ${k} | ${methods.map((m) => (v[m] ? `${fmt(v[m].mse_h_short)} / ${fmt(v[m].mse_h_long)}` : '-')).join(' | ')} | ${methods.map((m) => fmt(v[m]?.foot_skate_cm_s)).join(' | ')} |`);
-    }
-  };
-  table('target', 'target');
-  table('file', 'clip');
-  const uni = report.clips.filter((r) => r.kind === 'uniform');
-  if (uni.length) {
-    lines.push('', `| uniform scale s | ${methods.map((m) => `${m} RMS / H`).join(' | ')} |`, `|---|${methods.map(() => '---|').join('')}`);
-    for (const s of [...new Set(uni.map((r) => r.scale))]) {
-      lines.push(`| ${s} | ${methods.map((m) => fmt(meanOf(uni.filter((r) => r.scale === s && r.method === m).map((r) => r.uniform_scale_err)))).join(' | ')} |`);
-    }
-  }
-  if (report.skipped.length) {
-    lines.push('', 'skipped:');
-    for (const s of report.skipped) lines.push(`- ${s.file}${s.target ? ` -> ${s.target}` : ''}${s.method ? ` (${s.method})` : ''}: ${s.reason}`);
-  }
-  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source.');
-  return lines.join('\n');
 }

@@ -1,6 +1,6 @@
-"""The native side of `npm run bench` (scripts/bench.ts runs this with .venv/bin/python).
+"""The native side of `npm run bench` (tools/bench/bench.ts runs this with .venv/bin/python).
 
-    .venv/bin/python scripts/bench_native.py --model DIR --inputs DIR --sizes 1000,10000 --threads 1,2 \
+    .venv/bin/python tools/bench/bench_native.py --model DIR --inputs DIR --sizes 1000,10000 --threads 1,2 \
         --runs 3 --window 512 [--json OUT]
 
 - native onnxruntime (CPUExecutionProvider) on the same model.onnx and the same input the WASM path got:

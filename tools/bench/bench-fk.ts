@@ -2,11 +2,10 @@
  * Throughput of the BVH pipeline on generated clips: parseBvh, bvhToMotion and forwardKinematics on 1k, 10k and
  * 100k frames of a 22-joint rig (69 channels), reported in frames per second, median of several runs.
  *
- *   npx tsx scripts/bench-fk.ts [runs]        (default 5 runs per size)
+ *   npx tsx tools/bench/bench-fk.ts [runs]        (default 5 runs per size)
  */
-import { bvhToMotion, parseBvh } from '../src/bvh/index.js';
-import { forwardKinematics } from '../src/math/fk.js';
-import { generateClip } from '../tests/helpers/data.js';
+import { bvhToMotion, forwardKinematics, parseBvh } from '../../src/index.js';
+import { generateClip } from '../../tests/helpers/data.js';
 
 const SIZES = [1_000, 10_000, 100_000];
 const RUNS = Math.max(1, Number(process.argv[2] ?? 5) || 5);
