@@ -4,7 +4,13 @@ Prepared files (docs/ARCHITECTURE.md): ``<dir>/<clip>.npz`` with ``rotations [F,
 [F, 3]`` cm, ``offsets [22, 3]`` cm (root row 0), ``fps``, ``source`` (file name). Clips whose fps differs from
 the config's are resampled on load (slerp rotations, linear root).
 
-Split (config ``data.split``, by source file name, case-insensitive, with or without directory):
+``data.include`` (optional): glob patterns (``fnmatch``, e.g. ``"131_*.bvh"``) of the source names to train and
+validate on; clips that match none are not used (the CMU-only model uses it). Each clip carries the source's
+foot contacts ``[F, 4]`` (``metrics.foot_contacts``, the evaluation's definition) and its floor (cm, the
+evaluation's floor, ``metrics.floor_height``), for the contact losses.
+
+Split (config ``data.split``, by source file name, case-insensitive, with or without directory; a name with
+``*``, ``?`` or ``[`` is a glob pattern):
 - ``val_tail``: ``{name: fraction}`` -> the last ``fraction`` of that clip's frames are validation (unseen
   motion), the rest training;
 - ``val_whole``: names whose whole clip is validation (unseen motion);
@@ -28,10 +34,11 @@ range (log-uniform in ``val_proportion_range`` minus ``proportion.range``).
 
 from __future__ import annotations
 
+import fnmatch
 import glob
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -101,10 +108,26 @@ class Clip:
     root: np.ndarray  # [F, 3] float32 cm
     offsets: np.ndarray  # [22, 3] float32 cm
     fps: float
+    contacts: np.ndarray = field(default=None)  # [F, 4] bool, foot contacts of the clip (metrics.foot_contacts)
+    floor: float = 0.0  # cm, the clip's floor y (clip_floor)
+
+    def __post_init__(self):
+        if self.contacts is None:
+            self.contacts, self.floor = clip_contacts(self.rotations, self.root, self.offsets, self.fps)
 
     @property
     def frames(self) -> int:
         return int(self.rotations.shape[0])
+
+
+def clip_contacts(rotations: np.ndarray, root: np.ndarray, offsets: np.ndarray, fps: float):
+    """The evaluation's foot contacts ``[F, 4]`` bool and floor (cm) of a clip: FK, ``metrics.foot_contacts``
+    with H of the clip's skeleton, and ``metrics.floor_height`` (the source floor of the contact metrics)."""
+    from . import metrics as M
+
+    pos = M.fk(rotations, root, offsets)  # [F, J, 3] float64
+    contacts = M.foot_contacts(pos, fps, M.height(offsets))
+    return np.asarray(contacts, bool), M.floor_height(pos)
 
 
 @dataclass
@@ -176,10 +199,18 @@ def _key(name: str) -> str:
     return os.path.basename(str(name)).strip().lower()
 
 
+def _is_glob(name: str) -> bool:
+    return any(ch in name for ch in "*?[")
+
+
 def _matches(clip: Clip, names) -> bool:
     keys = {_key(n) for n in names}
-    keys_stem = {os.path.splitext(k)[0] for k in keys}
     src = _key(clip.source)
+    for k in keys:
+        if _is_glob(k) and (fnmatch.fnmatchcase(src, k) or fnmatch.fnmatchcase(_key(clip.name), os.path.splitext(k)[0])):
+            return True
+    keys = {k for k in keys if not _is_glob(k)}
+    keys_stem = {os.path.splitext(k)[0] for k in keys}
     return src in keys or os.path.splitext(src)[0] in keys_stem or _key(clip.name) in keys_stem
 
 
@@ -270,7 +301,8 @@ class MotionDataset:
     (validation motion + unseen-skeleton motion, no yaw/scale augmentation; targets as in the module doc).
     ``sample_batch(batch_size, rng)`` -> dict of torch tensors:
       ``rotations [B, L, 22, 4]``, ``root [B, L, 3]`` (cm), ``origin [B, 3]`` (x0, 0, z0),
-      ``offsets_a [B, 22, 3]``, ``offsets_b [B, 22, 3]``, ``same [B]`` bool, with
+      ``offsets_a [B, 22, 3]``, ``offsets_b [B, 22, 3]``, ``contacts [B, L, 4]`` bool (the source's foot
+      contacts), ``floor [B]`` (cm, the source clip's floor, scaled with it), ``same [B]`` bool, with
       ``L = pad_left + window + pad_right``; the window's output frames are ``[pad_left, pad_left + window)``.
     """
 
@@ -296,6 +328,12 @@ class MotionDataset:
             clips = load_clips(data_dir, fps)
         if not clips:
             raise FileNotFoundError(f"no prepared clips (*.npz) in {data_dir}")
+        include = self.cfg.get("include")
+        if include:
+            kept = [c for c in clips if _matches(c, include)]
+            if not kept:
+                raise ValueError(f"data.include {include} matches none of the {len(clips)} clips in {data_dir}")
+            clips = kept
         self.clips = clips
         self.splits = split_clips(clips, self.cfg["split"])
         self.split = split
@@ -335,7 +373,7 @@ class MotionDataset:
         root = seg.clip.root[idx].astype(np.float32)
         origin = seg.clip.root[seg.start].astype(np.float32).copy()
         origin[1] = 0.0
-        return rot, root, origin
+        return rot, root, origin, seg.clip.contacts[idx]
 
     def _target(self, off_a: np.ndarray, rng: np.random.Generator, train: bool):
         cfg = self.cfg
@@ -359,8 +397,9 @@ class MotionDataset:
     def sample_item(self, rng: np.random.Generator) -> dict:
         train = self.split == "train"
         seg = self.segments[int(rng.choice(len(self.segments), p=self.weights))]
-        rot, root, origin = self._window(seg, rng)
+        rot, root, origin, contacts = self._window(seg, rng)
         off_a = seg.clip.offsets.astype(np.float32).copy()
+        floor = np.float32(seg.clip.floor)
         if train and self.cfg.get("random_yaw", True):
             a = float(rng.uniform(-math.pi, math.pi))
             qy = _yaw_quat(a)
@@ -376,6 +415,7 @@ class MotionDataset:
             off_a *= sa
             root = root * sa
             origin = origin * sa
+            floor = floor * sa
         off_b, same = self._target(off_a, rng, train)
         off_b[0] = 0.0
         return {
@@ -384,6 +424,8 @@ class MotionDataset:
             "origin": origin.astype(np.float32),
             "offsets_a": off_a.astype(np.float32),
             "offsets_b": off_b.astype(np.float32),
+            "contacts": np.asarray(contacts, bool),
+            "floor": np.float32(floor),
             "same": bool(same),
         }
 

@@ -53,6 +53,8 @@ class _Runner:
     fps: float = 30.0
     config: dict = {}
     name = "network"
+    #: The root length scale L of features.py (``"hip"`` or ``"height"``).
+    root_norm: str = "height"
 
     def _run(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -88,6 +90,7 @@ class TorchRunner(_Runner):
         self.clip = clip_limits()
         self.pad_left, self.pad_right = int(gen.pad_left), int(gen.pad_right)
         self.fps = float(config.get("fps", config.get("data", {}).get("fps", 30.0)) or 30.0)
+        self.root_norm = str(config.get("model", {}).get("root_norm", "height"))
         self.name = f"checkpoint {Path(checkpoint).name}"
         self.steps = int((config.get("_checkpoint") or {}).get("step", 0)) or None
 
@@ -116,6 +119,7 @@ class OnnxRunner(_Runner):
         self.pad_right = int(self.meta.get("padRight", self.meta["pad"]))
         self.fps = float(self.meta["fps"])
         self.config = self.meta.get("training", {}).get("config", {}) or {}
+        self.root_norm = str(self.meta.get("rootNormalisation", "height"))
         self.name = f"model {d.name}"
         self.steps = (self.meta.get("training") or {}).get("steps")
 
@@ -128,14 +132,14 @@ class OnnxRunner(_Runner):
 
 def network_retarget(runner: _Runner, rotations, root, off_a, off_b, window: int = 2048):
     """Source clip on ``off_a`` -> ``(rotations [T, 22, 4], root [T, 3])`` on ``off_b`` (float64)."""
-    feats = M.input_features(rotations, root, off_a, off_b)
+    feats = M.input_features(rotations, root, off_a, off_b, root_norm=runner.root_norm)
     y = runner.infer(feats, window)
     T = y.shape[0]
     q = y[:, :88].reshape(T, 22, 4)
     n = np.linalg.norm(q, axis=-1, keepdims=True)
     q = q / np.maximum(n, 1e-8)
     q = np.where(q[..., :1] < 0, -q, q)
-    r = y[:, 88:91] * M.height(off_b) + M.origin_of(root)
+    r = y[:, 88:91] * M.root_scale(off_b, runner.root_norm) + M.origin_of(root)
     return q, r
 
 

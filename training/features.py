@@ -3,10 +3,14 @@
 Per frame, 223 input channels in this order:
   p (66): ``inv(G_root) * (pos_j - pos_root)`` for the 22 joints (joint-major xyz, cm, source skeleton);
   q (88): local quaternions (root: global), w >= 0 per joint and frame;
-  r (3):  ``(x - x0, y, z - z0) / H(source)`` with (x0, z0) the clip's first-frame root;
+  r (3):  ``(x - x0, y, z - z0) / L(source)`` with (x0, z0) the clip's first-frame root;
   s (66): the target's canonical offsets (root row zero), cm, the same for every frame.
-Outputs per frame (91): q^B (88, raw; normalised per joint after the network), r^B (3, target heights).
-World root of the result: ``r^B * H(target) + (x0, 0, z0)``.
+Outputs per frame (91): q^B (88, raw; normalised per joint after the network), r^B (3, in L(target)).
+World root of the result: ``r^B * L(target) + (x0, 0, z0)``.
+
+``L`` is the root length scale, chosen by the config's ``model.root_norm``: ``"hip"`` (the rest hip height,
+leg length: a project departure from the paper, issue 11) or ``"height"`` (the body height H of Eq. 11-12, as
+in the paper and in every model before issue 11). model.json records it as ``rootNormalisation``.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from .normalisation import (  # noqa: F401  (re-exported: the normalisation rule
     raw_std,
 )
 from .quaternion import qcanonical, qconj, qnormalize, qrot
-from .skeleton import NUM_JOINTS, forward_kinematics, height
+from .skeleton import NUM_JOINTS, forward_kinematics, height, hip_height
 
 __all__ = [
     "INPUT_BLOCKS",
@@ -33,6 +37,8 @@ __all__ = [
     "NUM_INPUT",
     "NUM_OUTPUT",
     "SLICES",
+    "ROOT_NORMS",
+    "root_scale",
     "origin_of",
     "local_positions",
     "build_features",
@@ -69,6 +75,21 @@ SLICES = _slices(INPUT_BLOCKS)  # input channel ranges: p 0:66, q 66:154, r 154:
 OUT_SLICES = _slices(OUTPUT_BLOCKS)  # output channel ranges: q 0:88, r 88:91
 
 
+#: The root length scales ``model.root_norm`` may name.
+ROOT_NORMS = ("hip", "height")
+
+
+def root_scale(offsets: torch.Tensor, root_norm: str = "height") -> torch.Tensor:
+    """L(s), the length the root position r is measured in: ``offsets [..., J, 3]`` -> ``[...]`` cm.
+
+    ``"hip"``: the rest hip height (``skeleton.hip_height``); ``"height"``: H (``skeleton.height``)."""
+    if root_norm == "hip":
+        return hip_height(offsets)
+    if root_norm == "height":
+        return height(offsets)
+    raise ValueError(f"model.root_norm must be one of {ROOT_NORMS}, got {root_norm!r}")
+
+
 def origin_of(root: torch.Tensor) -> torch.Tensor:
     """The feature origin ``(x0, 0, z0)`` from a clip's root trajectory ``[..., T, 3]`` -> ``[..., 3]``."""
     o = root[..., 0, :].clone()
@@ -86,19 +107,20 @@ def features_from_positions(
     positions: torch.Tensor,
     rotations: torch.Tensor,
     root: torch.Tensor,
-    source_height: torch.Tensor,
+    source_scale: torch.Tensor,
     offsets_target: torch.Tensor,
     origin: torch.Tensor,
 ) -> torch.Tensor:
     """Assemble the 223 channels when FK has already been run.
 
     positions ``[B, T, J, 3]`` world (cm), rotations ``[B, T, J, 4]`` local, root ``[B, T, 3]`` (cm),
-    source_height ``[B]`` (cm), offsets_target ``[B, J, 3]``, origin ``[B, 3]`` -> ``[B, T, 223]``.
+    source_scale ``[B]`` L(source) in cm (``root_scale``), offsets_target ``[B, J, 3]``, origin ``[B, 3]``
+    -> ``[B, T, 223]``.
     """
     B, T = rotations.shape[:2]
     p = local_positions(positions, rotations[..., 0, :]).reshape(B, T, 3 * J)
     q = qcanonical(rotations).reshape(B, T, 4 * J)
-    r = (root - origin[:, None, :]) / source_height[:, None, None]
+    r = (root - origin[:, None, :]) / source_scale[:, None, None]
     s = offsets_target.reshape(B, 1, 3 * J).expand(B, T, 3 * J)
     return torch.cat((p, q, r, s), dim=-1)
 
@@ -109,19 +131,21 @@ def build_features(
     offsets_source: torch.Tensor,
     offsets_target: torch.Tensor,
     origin: torch.Tensor | None = None,
+    root_norm: str = "height",
 ) -> torch.Tensor:
     """Input features of a source motion for a target skeleton (un-normalised).
 
     rotations ``[B, T, J, 4]`` local unit quaternions (root global), root ``[B, T, 3]`` cm,
     offsets_source ``[B, J, 3]`` cm, offsets_target ``[B, J, 3]`` cm (root rows are ignored for s: zeroed),
-    origin ``[B, 3]`` ``(x0, 0, z0)`` (default: the first frame of ``root``) -> ``[B, T, 223]``.
+    origin ``[B, 3]`` ``(x0, 0, z0)`` (default: the first frame of ``root``), root_norm (``ROOT_NORMS``)
+    -> ``[B, T, 223]``.
     """
     if origin is None:
         origin = origin_of(root)
     positions, _ = forward_kinematics(rotations, offsets_source, root)
     tgt = offsets_target.clone()
     tgt[..., 0, :] = 0.0
-    return features_from_positions(positions, rotations, root, height(offsets_source), tgt, origin)
+    return features_from_positions(positions, rotations, root, root_scale(offsets_source, root_norm), tgt, origin)
 
 
 def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, clip: torch.Tensor | None = None) -> torch.Tensor:
@@ -157,15 +181,16 @@ def split_outputs(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def decode_outputs(
-    y: torch.Tensor, offsets_target: torch.Tensor, origin: torch.Tensor
+    y: torch.Tensor, offsets_target: torch.Tensor, origin: torch.Tensor, root_norm: str = "height"
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Network output ``[B, T, 91]`` -> (unit rotations ``[B, T, J, 4]`` with w >= 0, root ``[B, T, 3]`` cm).
 
-    offsets_target ``[B, J, 3]`` gives H(target); origin ``[B, 3]`` is the source clip's ``(x0, 0, z0)``.
+    offsets_target ``[B, J, 3]`` gives L(target) (``root_scale`` with ``root_norm``); origin ``[B, 3]`` is
+    the source clip's ``(x0, 0, z0)``.
     """
     q_raw, r = split_outputs(y)
     rot = qcanonical(qnormalize(q_raw))
-    root = r * height(offsets_target)[:, None, None] + origin[:, None, :]
+    root = r * root_scale(offsets_target, root_norm)[:, None, None] + origin[:, None, :]
     return rot, root
 
 

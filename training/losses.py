@@ -9,6 +9,19 @@ Decisions where the paper leaves units open:
   multiplied by ``per_second`` (the fps: heights per second), root-relative for the joints, world for the root;
 - smooth-L1 uses ``beta`` (1.0 by default, the usual Huber threshold);
 - the twist hinge is in radians squared.
+- the root term of the height loss (Eq. 15-17) and the discriminator's root displacement are divided by the
+  root length scale L (``features.root_scale``: the hip height with ``model.root_norm = "hip"``, a project
+  departure; H with ``"height"``, the paper); the joint displacements (Eq. 11-12) keep H.
+
+Contact losses (beyond the paper, issue 11; ``contact_losses``): from the source's foot contacts (the
+evaluation's definition, ``metrics.foot_contacts``) and the target floor (the source's floor times the
+hip-height ratio, where the copy puts it):
+- ``contact_velocity``: mean horizontal speed (heights per second, H of the target) of the output's foot and
+  toe joints over the source's contact (joint, frame)s (an L1 towards zero: foot skate itself);
+- ``contact_height``: over the same contacts, the mean absolute difference of the output joint's height
+  above the target floor and the source's height above its floor times the hip ratio (target heights);
+- ``penetration``: the mean over every frame and foot/toe joint of a hinge on how far the output joint is
+  below the target floor beyond the source's own depth below its floor (scaled), in target heights.
 """
 
 from __future__ import annotations
@@ -18,9 +31,9 @@ import math
 import torch
 import torch.nn.functional as F
 
-from .features import local_positions
+from .features import local_positions, root_scale
 from .quaternion import qtwist_angle, qyaw, wrap_angle
-from .skeleton import TWIST_AXES, bone_lengths, height
+from .skeleton import FOOT_INDICES, TWIST_AXES, bone_lengths, height
 
 __all__ = [
     "motion_distance",
@@ -36,6 +49,8 @@ __all__ = [
     "adversarial_loss",
     "quat_norm_loss",
     "orientation_loss",
+    "contact_losses",
+    "CONTACT_TERMS",
     "DEFAULT_WEIGHTS",
 ]
 
@@ -129,18 +144,21 @@ def twist_loss(rotations: torch.Tensor, alpha_deg: float = 100.0) -> torch.Tenso
 # ------------------------------------------------------------------------------------------------ height
 
 
-def displacement_features(positions: torch.Tensor, offsets: torch.Tensor, per_second: float = 1.0):
-    """Height-normalised frame-to-frame displacement magnitudes (Eq. 11, 12, 18).
+def displacement_features(
+    positions: torch.Tensor, offsets: torch.Tensor, per_second: float = 1.0, root_norm: str = "height"
+):
+    """Normalised frame-to-frame displacement magnitudes (Eq. 11, 12, 18).
 
     positions ``[B, T, J, 3]`` world (cm), offsets ``[B, J, 3]`` -> (joints ``[B, T-1, J-1]``: the magnitude of
-    the change of each non-root joint's root-relative position, root ``[B, T-1]``: the magnitude of the root's
-    world displacement), both divided by H and multiplied by ``per_second``.
+    the change of each non-root joint's root-relative position divided by H, root ``[B, T-1]``: the magnitude
+    of the root's world displacement divided by L = ``root_scale(offsets, root_norm)``), both multiplied by
+    ``per_second``.
     """
     h = height(offsets)[:, None, None]
     rel = positions[:, :, 1:, :] - positions[:, :, :1, :]
     dj = _norm(rel[:, 1:] - rel[:, :-1]) / h * per_second
     root = positions[:, :, 0, :]
-    dr = _norm(root[:, 1:] - root[:, :-1]) / h[..., 0] * per_second
+    dr = _norm(root[:, 1:] - root[:, :-1]) / root_scale(offsets, root_norm)[:, None] * per_second
     return dj, dr
 
 
@@ -157,18 +175,22 @@ def height_loss(
     lambda_g: float = 5.0,
     per_second: float = 1.0,
     beta: float = 1.0,
+    root_norm: str = "height",
 ) -> torch.Tensor:
     """L_h (Eq. 9-17): smooth-L1 between A's and B's height-normalised joint displacement magnitudes plus
-    ``lambda_g`` times the same on the root. pos ``[B, T, J, 3]`` world cm (same T), offsets ``[B, J, 3]``."""
-    ja, ra = displacement_features(pos_a, offsets_a, per_second)
-    jb, rb = displacement_features(pos_b, offsets_b, per_second)
+    ``lambda_g`` times the same on the root (in L, ``root_norm``). pos ``[B, T, J, 3]`` world cm (same T),
+    offsets ``[B, J, 3]``."""
+    ja, ra = displacement_features(pos_a, offsets_a, per_second, root_norm)
+    jb, rb = displacement_features(pos_b, offsets_b, per_second, root_norm)
     return F.smooth_l1_loss(jb, ja, beta=beta) + lambda_g * F.smooth_l1_loss(rb, ra, beta=beta)
 
 
-def disc_features(positions: torch.Tensor, offsets: torch.Tensor, per_second: float = 1.0) -> torch.Tensor:
+def disc_features(
+    positions: torch.Tensor, offsets: torch.Tensor, per_second: float = 1.0, root_norm: str = "height"
+) -> torch.Tensor:
     """Discriminator input per frame ``[B, T-1, 43]``: joint displacements (21) and root displacement (1) as in
     ``displacement_features``, then the bone lengths in metres (21, the same every frame)."""
-    dj, dr = displacement_features(positions, offsets, per_second)
+    dj, dr = displacement_features(positions, offsets, per_second, root_norm)
     bl = (bone_lengths(offsets) / 100.0)[:, None, :].expand(-1, dj.shape[1], -1)
     return torch.cat((dj, dr[..., None], bl), dim=-1)
 
@@ -177,14 +199,17 @@ def disc_features(positions: torch.Tensor, offsets: torch.Tensor, per_second: fl
 
 
 def lsgan_discriminator_loss(
-    real_scores: torch.Tensor, fake_scores: torch.Tensor | None, fake_mask: torch.Tensor | None = None
+    real_scores: torch.Tensor,
+    fake_scores: torch.Tensor | None,
+    fake_mask: torch.Tensor | None = None,
+    real_label: float = 1.0,
 ) -> torch.Tensor:
-    """Least-squares GAN discriminator loss ``0.5 (mean (D(real) - 1)^2 + mean D(fake)^2)``.
+    """Least-squares GAN discriminator loss ``0.5 (mean (D(real) - real_label)^2 + mean D(fake)^2)``.
 
     Scores ``[B, T]``; ``fake_mask`` ``[B_fake]`` bool selects the fakes that count (None: all). With no
-    fake counted, only the real term is used.
+    fake counted, only the real term is used. ``real_label < 1`` is one-sided label smoothing.
     """
-    loss = ((real_scores - 1.0) ** 2).mean()
+    loss = ((real_scores - real_label) ** 2).mean()
     if fake_scores is not None and fake_scores.numel() > 0:
         per = (fake_scores**2).mean(-1)
         if fake_mask is None:
@@ -228,3 +253,51 @@ def orientation_loss(root_rot_a: torch.Tensor, root_rot_b: torch.Tensor, beta: f
     """L_o (Eq. 23): smooth-L1 of the wrapped yaw difference of the root rotations ``[..., 4]`` (radians)."""
     d = yaw_difference(root_rot_a, root_rot_b)
     return F.smooth_l1_loss(d, torch.zeros_like(d), beta=beta)
+
+
+# ---------------------------------------------------------------------------------------------- contacts
+
+#: The contact loss terms ``contact_losses`` returns (config ``loss.weights`` keys).
+CONTACT_TERMS = ("contact_velocity", "contact_height", "penetration")
+
+
+def contact_losses(
+    pos_a: torch.Tensor,
+    offsets_a: torch.Tensor,
+    pos_b: torch.Tensor,
+    offsets_b: torch.Tensor,
+    contacts: torch.Tensor,
+    floor_a: torch.Tensor,
+    per_second: float = 1.0,
+) -> dict:
+    """The three contact terms (module doc) -> ``{name: scalar}``.
+
+    pos_a ``[B, T, J, 3]`` the source (cm), pos_b the output on offsets_b (same T), offsets ``[B, J, 3]``,
+    contacts ``[B, T, 4]`` bool (the source's, for LeftFoot, LeftToeBase, RightFoot, RightToeBase), floor_a
+    ``[B]`` the source clip's floor y (cm). The target floor is ``floor_a * k`` with
+    ``k = hip_height(B) / hip_height(A)``; speeds are central differences (one-sided at the window ends).
+    """
+    from .skeleton import hip_height
+
+    feet = list(FOOT_INDICES)
+    k = (hip_height(offsets_b) / hip_height(offsets_a))[:, None, None]  # [B, 1, 1]
+    h_b = height(offsets_b)[:, None, None]
+    fa = pos_a[:, :, feet, :]
+    fb = pos_b[:, :, feet, :]  # [B, T, 4, 3]
+    floor_b = floor_a[:, None, None] * k
+    # horizontal speed of the output's feet, central differences like metrics.joint_speed
+    T = fb.shape[1]
+    i = torch.arange(T, device=fb.device)
+    lo, hi = (i - 1).clamp_min(0), (i + 1).clamp_max(T - 1)
+    d = fb[:, hi][..., [0, 2]] - fb[:, lo][..., [0, 2]]
+    steps = (hi - lo).clamp_min(1).to(fb.dtype)[None, :, None]
+    speed = _norm(d) / steps * per_second / h_b  # [B, T, 4] heights/s
+    m = contacts.to(fb.dtype)
+    n = m.sum().clamp_min(1.0)
+    vel = (speed * m).sum() / n
+    above_a = fa[..., 1] - floor_a[:, None, None]
+    above_b = fb[..., 1] - floor_b
+    hgt = (_norm((above_b - above_a * k)[..., None]) / h_b * m).sum() / n
+    depth = F.relu(-above_b) - k * F.relu(-above_a)  # cm below the target floor beyond the source's own, scaled
+    pen = (F.relu(depth) / h_b).mean()
+    return {"contact_velocity": vel, "contact_height": hgt, "penetration": pen}

@@ -79,7 +79,7 @@ LEG_CHAINS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "
 
 __all__ = [
     "JOINTS", "PARENTS", "FOOT_JOINTS", "CONTACT_SPEED", "CONTACT_HEIGHT", "SHORT_WINDOW", "UNIFORM_SCALES",
-    "height", "hip_height", "rest_positions", "fk", "origin_of", "copy_retarget", "scaled_exact",
+    "height", "hip_height", "root_scale", "rest_positions", "fk", "origin_of", "copy_retarget", "scaled_exact",
     "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "FLOOR_PERCENTILE", "BELOW_FLOOR_TOLERANCE_CM",
     "floor_height", "target_floor", "contact_metrics", "knee_angles", "knee_pop", "rms_error", "uniform_scale_error", "cycle_error",
     "mean_acceleration", "smoothness", "input_features", "definitions",
@@ -294,8 +294,18 @@ def smoothness(positions_out, H_out: float, positions_src, H_src: float, fps: fl
     return mean_acceleration(positions_out, fps, H_out) / src if src > 0 else float("nan")
 
 
-def input_features(rotations, root, offsets_source, offsets_target, origin=None) -> np.ndarray:
-    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``[F, 223]``.
+def root_scale(offsets, root_norm: str = "height") -> float:
+    """L(s) of the network's root channels (cm): ``hip_height`` for ``"hip"``, ``height`` for ``"height"``."""
+    if root_norm == "hip":
+        return hip_height(offsets)
+    if root_norm == "height":
+        return height(offsets)
+    raise ValueError(f"root_norm must be 'hip' or 'height', got {root_norm!r}")
+
+
+def input_features(rotations, root, offsets_source, offsets_target, origin=None, root_norm: str = "height") -> np.ndarray:
+    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``[F, 223]``; r is in
+    ``root_scale(offsets_source, root_norm)``.
 
     An independent implementation of training/features.py ``build_features`` (tests assert they agree).
     """
@@ -306,7 +316,7 @@ def input_features(rotations, root, offsets_source, offsets_target, origin=None)
     p = qrot(qconj(g_root)[:, None, :], pos - pos[:, :1]).reshape(F, -1)
     qq = np.where(q[..., :1] < 0, -q, q).reshape(F, -1)
     o = origin_of(root) if origin is None else np.asarray(origin, dtype=np.float64)
-    r = (np.asarray(root, dtype=np.float64) - o) / height(offsets_source)
+    r = (np.asarray(root, dtype=np.float64) - o) / root_scale(offsets_source, root_norm)
     s = np.asarray(offsets_target, dtype=np.float64).copy()
     s[0] = 0.0
     s = np.broadcast_to(s.reshape(1, -1), (F, s.size))

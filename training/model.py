@@ -189,6 +189,17 @@ class Discriminator(TemporalConvNet):
         super().__init__(in_channels, 1, width, DISCRIMINATOR_DILATIONS[receptive_field], 3, dropout, slope, causal)
         assert self.receptive_field() == receptive_field
 
+    def apply_spectral_norm(self) -> "Discriminator":
+        """Spectral normalisation (Miyato et al. 2018) on every convolution, BatchNorm removed (the usual
+        SN discriminator; config ``model.disc_spectral_norm``, one of the issue-11 balancing options)."""
+        for m in list(self.modules()):
+            if isinstance(m, ConvUnit):
+                m.bn = nn.Identity()
+        for m in list(self.modules()):
+            if isinstance(m, nn.Conv1d):
+                nn.utils.parametrizations.spectral_norm(m)
+        return self
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.forward_nct(x.transpose(1, 2))[:, 0, :]
 
@@ -209,13 +220,14 @@ def build_generator(config: dict) -> Generator:
 
 def build_discriminator(config: dict) -> Discriminator:
     m = config.get("model", {})
-    return Discriminator(
+    d = Discriminator(
         width=int(m.get("disc_width", 256)),
         receptive_field=int(m.get("disc_receptive_field", 31)),
         dropout=float(m.get("disc_dropout", m.get("dropout", 0.1))),
         slope=float(m.get("leaky_slope", 0.2)),
         causal=bool(m.get("causal", False)),
     )
+    return d.apply_spectral_norm() if m.get("disc_spectral_norm", False) else d
 
 
 # ----------------------------------------------------------------------------------------------- export

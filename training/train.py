@@ -11,6 +11,11 @@ One step, per batch of windows (see ``training/data.py``):
   generator loss ``L_c + 10 L_t + 10 L_h + 1 L_a + 0.1 L_r + 1 L_o`` (weights from the config), Adam step;
   discriminator (LSGAN): real = A's window on its own skeleton, fake = B where B != A, Adam step; its inputs
   (Eq. 11, 12, 18 and bone lengths) are edge-padded by its receptive field so that every frame is scored.
+  Project additions (issue 11): the root length scale ``model.root_norm`` (features.py), the contact losses
+  (``loss.weights.contact_velocity / contact_height / penetration``, losses.py) and the balancing options of
+  the adversarial game in ``adversarial``: ``real_label`` (one-sided label smoothing), ``disc_every`` (a
+  discriminator step every k generator steps), ``r1_gamma`` (R1 penalty on real inputs), and
+  ``model.disc_spectral_norm``; ``optim.disc_lr`` slows the discriminator.
 Outputs in ``--out``: ``checkpoint.pt`` (every ``checkpoint_every`` steps, at the end, on SIGINT/SIGTERM),
 ``log.jsonl`` (one line per step with every loss term; validation lines have ``"split": "val"``),
 ``losses.png`` (written at each checkpoint), ``config.json`` (resolved config), ``split.json``.
@@ -33,10 +38,12 @@ import numpy as np
 import torch
 
 from .data import DEFAULT_DATA_CONFIG, MotionDataset
-from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, split_outputs
+from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, root_scale, split_outputs
 from .losses import (
+    CONTACT_TERMS,
     DEFAULT_WEIGHTS,
     adversarial_loss,
+    contact_losses,
     cycle_loss,
     disc_features,
     distance_scale,
@@ -54,7 +61,10 @@ from .skeleton import forward_kinematics, height
 
 __all__ = ["DEFAULT_CONFIG", "load_config", "Trainer", "main_train", "plot_losses", "LOSS_TERMS"]
 
-LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation"]
+LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation", *CONTACT_TERMS]
+#: Logged besides the loss terms: ``adv_gen`` (the LSGAN generator loss over the B != A pairs), ``disc`` (the
+#: discriminator loss), ``d_real`` / ``d_fake`` (mean discriminator scores), ``r1``.
+LOG_DIGITS = 5
 
 DEFAULT_CONFIG: dict = {
     "name": "default",
@@ -70,6 +80,8 @@ DEFAULT_CONFIG: dict = {
         "disc_width": 256,
         "disc_receptive_field": 31,
         "disc_dropout": 0.1,
+        "disc_spectral_norm": False,
+        "root_norm": "height",
     },
     "data": copy.deepcopy(DEFAULT_DATA_CONFIG),
     "loss": {
@@ -81,6 +93,7 @@ DEFAULT_CONFIG: dict = {
         "distance": "normalised",
     },
     "optim": {"lr": 1e-4, "betas": [0.5, 0.999], "disc_lr": 1e-4, "grad_clip": 0.0},
+    "adversarial": {"real_label": 1.0, "disc_every": 1, "r1_gamma": 0.0},
     "train": {
         "batch_size": 128,
         "steps": 100000,
@@ -188,6 +201,9 @@ class Trainer:
         self.stop_requested = False
         self.autocast = bool(t.get("bf16", False))
         self.per_second = float(config["fps"]) if config["loss"].get("velocity_per_second", True) else 1.0
+        self.root_norm = str(config["model"].get("root_norm", "height"))
+        root_scale(torch.ones(1, 22, 3), self.root_norm)  # an unknown name fails here, before any step
+        self.fps = float(config["fps"])
         self._t0 = time.time()
 
     # ------------------------------------------------------------------------------------------ normalisation
@@ -201,7 +217,9 @@ class Trainer:
         while left > 0:
             b = min(64, left)
             batch = self.data.sample_batch(b, rng)
-            x = build_features(batch["rotations"], batch["root"], batch["offsets_a"], batch["offsets_b"], batch["origin"])
+            x = build_features(
+                batch["rotations"], batch["root"], batch["offsets_a"], batch["offsets_b"], batch["origin"], self.root_norm
+            )
             feats.append(x.reshape(-1, x.shape[-1]))
             left -= b
         from .features import compute_normalisation
@@ -237,26 +255,28 @@ class Trainer:
         # source window (the frames with outputs) on A
         rot_a = rot[:, pl : pl + W]
         root_a = root[:, pl : pl + W]
-        h_a, h_b = height(off_a), height(off_b)
+        h_a = height(off_a)
+        rn = self.root_norm
+        l_a, l_b = root_scale(off_a, rn), root_scale(off_b, rn)  # root length scales L (cm)
         pos_a, _ = forward_kinematics(rot_a, off_a, root_a)
-        r_a = (root_a - origin[:, None]) / h_a[:, None, None]
+        r_a = (root_a - origin[:, None]) / l_a[:, None, None]
 
         # A -> B
-        x_a = build_features(rot, root, off_a, off_b, origin)
+        x_a = build_features(rot, root, off_a, off_b, origin, rn)
         y_b = self._net(generator, normalise(x_a, mean, std, clip))
         qb_raw, r_b = split_outputs(y_b)
         q_b = qnormalize(qb_raw)
-        root_b = r_b * h_b[:, None, None] + origin[:, None]
+        root_b = r_b * l_b[:, None, None] + origin[:, None]
         pos_b, _ = forward_kinematics(q_b, off_b, root_b)
 
         # B -> A' (B's window edge-padded, as at inference)
         s_a = off_a.clone()
         s_a[:, 0] = 0.0
-        x_b = features_from_positions(pos_b, q_b, root_b, h_b, s_a, origin)
+        x_b = features_from_positions(pos_b, q_b, root_b, l_b, s_a, origin)
         y_c = self._net(generator, normalise(edge_pad(x_b, pl, pr), mean, std, clip))
         qc_raw, r_c = split_outputs(y_c)
         q_c = qnormalize(qc_raw)
-        root_c = r_c * h_a[:, None, None] + origin[:, None]
+        root_c = r_c * l_a[:, None, None] + origin[:, None]
         pos_c, _ = forward_kinematics(q_c, off_a, root_c)
 
         scale = distance_scale(std) if lc.get("distance", "normalised") == "normalised" else None
@@ -264,18 +284,22 @@ class Trainer:
         out["cycle"] = cycle_loss(pos_a, rot_a, r_a, pos_c, q_c, r_c, h_a, scale)
         out["twist"] = twist_loss([q_b, q_c], float(lc.get("alpha_deg", 100.0)))
         out["height"] = height_loss(
-            pos_a, off_a, pos_b, off_b, float(lc.get("lambda_g", 5.0)), self.per_second, beta
+            pos_a, off_a, pos_b, off_b, float(lc.get("lambda_g", 5.0)), self.per_second, beta, rn
         )
-        fake_feats = disc_features(pos_b, off_b, self.per_second)
+        contacts = batch["contacts"].to(dev)[:, pl : pl + W]
+        out.update(contact_losses(pos_a, off_a, pos_b, off_b, contacts, batch["floor"].to(dev), self.per_second))
+        fake_feats = disc_features(pos_b, off_b, self.per_second, rn)
         scores = self._disc(discriminator, fake_feats)
         adv = lsgan_generator_loss(scores)
+        diff = ~same
+        out["adv_gen"] = (adv * diff).sum() / diff.sum().clamp_min(1) if bool(diff.any()) else adv.mean() * 0
         recon = motion_distance(pos_a, rot_a, r_a, pos_b, q_b, r_b, h_a, scale)
         out["adversarial"] = adversarial_loss(adv, recon, same)
         out["quat_norm"] = quat_norm_loss([qb_raw, qc_raw])
         out["orientation"] = orientation_loss(rot_a[..., 0, :], q_b[..., 0, :], beta)
         w = lc.get("weights", DEFAULT_WEIGHTS)
         out["total"] = sum(float(w.get(k, 0.0)) * out[k] for k in LOSS_TERMS)
-        out["real_feats"] = disc_features(pos_a, off_a, self.per_second)
+        out["real_feats"] = disc_features(pos_a, off_a, self.per_second, rn)
         out["fake_feats"] = fake_feats
         out["fake_mask"] = ~same
         return out
@@ -285,12 +309,30 @@ class Trainer:
         discriminator's receptive field so that every frame is scored (also when T' < rf, ablation A4)."""
         return self._net(disc, edge_pad(feats, self.D.pad_left, self.D.pad_right))
 
-    def _disc_loss(self, disc, real, fake, fake_mask):
-        """LSGAN discriminator loss; every fake goes through the network (constant shapes: bf16 kernels on the
-        CPU are very slow for some shapes) but only the B != A fakes count."""
+    def _disc_loss(self, disc, real, fake, fake_mask, r1: bool = False):
+        """LSGAN discriminator loss (real target ``adversarial.real_label``) -> (loss, stats); every fake goes
+        through the network (constant shapes: bf16 kernels on the CPU are very slow for some shapes) but only
+        the B != A fakes count. With ``r1`` and ``adversarial.r1_gamma > 0`` the R1 penalty
+        ``gamma / 2 * E |grad_x D(x_real)|^2`` is added (stats ``r1``)."""
+        a = self.cfg.get("adversarial", {})
+        gamma = float(a.get("r1_gamma", 0.0) or 0.0)
         n = real.shape[0]
-        scores = self._disc(disc, torch.cat((real, fake), 0))
-        return lsgan_discriminator_loss(scores[:n], scores[n:], fake_mask)
+        x = torch.cat((real, fake), 0)
+        if r1 and gamma > 0:
+            x = x.detach().requires_grad_(True)
+        scores = self._disc(disc, x)
+        loss = lsgan_discriminator_loss(scores[:n], scores[n:], fake_mask, float(a.get("real_label", 1.0)))
+        m = fake_mask.to(scores.dtype)
+        stats = {
+            "d_real": scores[:n].mean().detach(),
+            "d_fake": ((scores[n:].mean(-1) * m).sum() / m.sum().clamp_min(1.0)).detach(),
+        }
+        if r1 and gamma > 0:
+            (g,) = torch.autograd.grad(scores[:n].sum(), x, create_graph=True)
+            pen = g[:n].pow(2).sum((1, 2)).mean()
+            loss = loss + 0.5 * gamma * pen
+            stats["r1"] = pen.detach()
+        return loss, stats
 
     # --------------------------------------------------------------------------------------------------- step
     def train_step(self, batch: dict) -> dict:
@@ -308,19 +350,24 @@ class Trainer:
         self.opt_g.step()
         for p in self.D.parameters():
             p.requires_grad_(True)
-        # discriminator step
+        # discriminator step (every ``adversarial.disc_every`` generator steps; its loss is logged every step)
         self.D_train.train()
-        d_loss = self._disc_loss(
-            self.D_train, out["real_feats"].detach(), out["fake_feats"].detach(), out["fake_mask"]
-        )
-        self.opt_d.zero_grad(set_to_none=True)
-        d_loss.backward()
-        if clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.D.parameters(), clip)
-        self.opt_d.step()
+        every = max(1, int(self.cfg.get("adversarial", {}).get("disc_every", 1)))
+        update = self.step % every == 0
+        with torch.enable_grad() if update else torch.no_grad():
+            d_loss, stats = self._disc_loss(
+                self.D_train, out["real_feats"].detach(), out["fake_feats"].detach(), out["fake_mask"], r1=update
+            )
+        if update:
+            self.opt_d.zero_grad(set_to_none=True)
+            d_loss.backward()
+            if clip > 0:
+                torch.nn.utils.clip_grad_norm_(self.D.parameters(), clip)
+            self.opt_d.step()
         self.step += 1
-        rec = {k: float(out[k].detach()) for k in LOSS_TERMS + ["total"]}
-        rec["disc"] = float(d_loss.detach())
+        rec = {k: _r(out[k]) for k in LOSS_TERMS + ["total", "adv_gen"]}
+        rec["disc"] = _r(d_loss)
+        rec.update({k: _r(v) for k, v in stats.items()})
         return rec
 
     @torch.no_grad()
@@ -336,15 +383,16 @@ class Trainer:
         count = 0
         for b in self.val_batches:
             out = self.forward_losses(b, self.G, self.D)
-            d = self._disc_loss(self.D, out["real_feats"], out["fake_feats"], out["fake_mask"])
+            d, stats = self._disc_loss(self.D, out["real_feats"], out["fake_feats"], out["fake_mask"])
             n = b["rotations"].shape[0]
-            for k in LOSS_TERMS + ["total"]:
-                sums[k] = sums.get(k, 0.0) + float(out[k]) * n
-            sums["disc"] = sums.get("disc", 0.0) + float(d) * n
+            vals = {k: float(out[k]) for k in LOSS_TERMS + ["total", "adv_gen"]}
+            vals.update({"disc": float(d), **{k: float(v) for k, v in stats.items()}})
+            for k, v in vals.items():
+                sums[k] = sums.get(k, 0.0) + v * n
             count += n
         self.G.train()
         self.D.train()
-        return {k: v / max(count, 1) for k, v in sums.items()}
+        return {k: _r(v / max(count, 1)) for k, v in sums.items()}
 
     # ------------------------------------------------------------------------------------------- checkpoints
     def state_dict(self) -> dict:
@@ -471,7 +519,7 @@ class Trainer:
                 batch = self.data.sample_batch(self.batch_size, self.rng)
                 t0 = time.time()
                 rec = self.train_step(batch)
-                rec.update({"step": self.step, "split": "train", "sec": round(time.time() - t0, 4)})
+                rec.update({"step": self.step, "split": "train", "sec": round(time.time() - t0, 3)})
                 self._log(rec)
                 last = rec
                 if bar is not None:
@@ -496,6 +544,12 @@ class Trainer:
         return last
 
 
+def _r(v) -> float:
+    """A logged value, rounded to ``LOG_DIGITS`` significant digits (log.jsonl is committed with a model)."""
+    x = float(v.detach()) if isinstance(v, torch.Tensor) else float(v)
+    return float(f"{x:.{LOG_DIGITS}g}")
+
+
 # ------------------------------------------------------------------------------------------------- plotting
 
 
@@ -516,8 +570,8 @@ def plot_losses(log_path: str | Path, png_path: str | Path, smooth: int = 50) ->
             (val if r.get("split") == "val" else train).append(r)
     if not train:
         return
-    keys = ["total"] + LOSS_TERMS + ["disc"]
-    fig, axes = plt.subplots(2, 4, figsize=(16, 7))
+    keys = ["total"] + LOSS_TERMS + ["adv_gen", "disc"]
+    fig, axes = plt.subplots(3, 4, figsize=(16, 10))
     steps = np.array([r["step"] for r in train])
     for ax, k in zip(axes.ravel(), keys):
         y = np.array([r.get(k, np.nan) for r in train], np.float64)
