@@ -5,6 +5,14 @@ package `assimp-testmodels` (folder `usr/share/assimp/models/BVH/`), both throug
 (`pip download`, `apt-get download` + `dpkg -x`). Every file is checked against its sha256; a file already in
 the data folder with the right hash is not fetched again. `SOURCES.json` in the data folder records where each
 file came from and its licence (read by `export` for model.json and the model card).
+
+The mirror sources (issue 11): the Bandai Namco Research Motion Dataset 1 and 2 (CC BY-NC 4.0) and CMU subject
+131 (CMU terms), which no package registry carries. `training/mirror_manifest.json` lists every file (path
+relative to the mirror folder and sha256); `MIRROR_SOURCES` gives each folder's public GitHub repository, commit
+and path. With `--mirror DIR` (default `../shared/data` where it exists) each file is checked in DIR and
+recorded in SOURCES.json with its absolute path: nothing is copied. A file missing from the mirror is
+downloaded from its public source (raw.githubusercontent.com at the pinned commit) into `<data>/mirror/`, and
+checked the same way. `prepare` reads SOURCES.json and finds each file where it was recorded.
 """
 
 from __future__ import annotations
@@ -17,6 +25,8 @@ import subprocess
 import sys
 import tarfile
 import tempfile
+import urllib.error
+import urllib.request
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -36,6 +46,42 @@ ASSIMP_LICENCE = (
     "BSD-3-clause (Debian assimp-testmodels copyright file, stanza 'Files: *'; the package states no other "
     "provenance for this clip)"
 )
+
+BANDAI_LICENCE = (
+    "CC BY-NC 4.0 (Bandai Namco Research Motion Dataset, BandaiNamcoResearchInc; cite Kobayashi et al. 2023, "
+    "'Motion Capture Dataset for Practical Use of AI-based Motion Editing and Stylization'); models trained on it "
+    "are for non-commercial use"
+)
+CMU131_LICENCE = (
+    "free for research and commercial use (CMU Graphics Lab Motion Capture Database, subject 131, the "
+    "3ds-Max-friendly cgspeed conversion as shipped in yuki-koyama/bvh11 resources/; acknowledgement requested: "
+    "'The data used in this project was obtained from mocap.cs.cmu.edu. The database was created with funding from "
+    "NSF EIA-0196217.')"
+)
+MIRROR_MANIFEST = Path(__file__).resolve().parent / "mirror_manifest.json"
+#: The default mirror folder (the workplace's shared data), used when it exists.
+DEFAULT_MIRROR = REPO.parent / "shared" / "data"
+
+#: Mirror folders: local prefix (relative to the mirror) -> public source and licence.
+MIRROR_SOURCES = [
+    {
+        "prefix": "bandai/dataset-1/", "repo": "BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset",
+        "commit": "74ead3ba1ae4696404e6086233779f60de8bf9ef",
+        "path": "dataset/Bandai-Namco-Research-Motiondataset-1/data/",
+        "dataset": "Bandai Namco Research Motion Dataset 1", "licence": BANDAI_LICENCE,
+    },
+    {
+        "prefix": "bandai/dataset-2/", "repo": "BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset",
+        "commit": "74ead3ba1ae4696404e6086233779f60de8bf9ef",
+        "path": "dataset/Bandai-Namco-Research-Motiondataset-2/data/",
+        "dataset": "Bandai Namco Research Motion Dataset 2 (locomotion)", "licence": BANDAI_LICENCE,
+    },
+    {
+        "prefix": "cmu/", "repo": "yuki-koyama/bvh11", "commit": "c9072174fe89e0bf9776a092179b464ea39975e5",
+        "path": "resources/", "dataset": "CMU Graphics Lab Motion Capture Database, subject 131",
+        "licence": CMU131_LICENCE,
+    },
+]
 
 PYPI_SPEC = "bvhtools==1.6.0"
 APT_PACKAGE = "assimp-testmodels"
@@ -162,13 +208,72 @@ def _find_member(root: Path, member: str) -> Path | None:
     return None
 
 
+def mirror_files(manifest: Path = MIRROR_MANIFEST) -> list[dict]:
+    """The mirror entries: ``{"file", "rel", "sha256", "dataset", "licence", "source", "url", "use"}`` per file of
+    ``mirror_manifest.json``, with the public source from ``MIRROR_SOURCES``. Raises FetchError naming the file
+    for an entry outside every known folder."""
+    try:
+        doc = json.loads(Path(manifest).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise FetchError(f"{manifest}: cannot read the mirror manifest ({e})") from e
+    out = []
+    for i, f in enumerate(doc.get("files", [])):
+        rel = str(f.get("path", ""))
+        src = next((m for m in MIRROR_SOURCES if rel.startswith(m["prefix"])), None)
+        if src is None or not rel.lower().endswith(".bvh"):
+            continue  # LICENSE and README files are listed for completeness; only BVH files are fetched
+        name = rel[len(src["prefix"]):]
+        upstream = src["path"] + name
+        out.append({
+            "file": Path(rel).name, "rel": rel, "sha256": str(f["sha256"]), "dataset": src["dataset"],
+            "licence": src["licence"], "origin": "mirror", "member": upstream, "use": "train",
+            "source": f"GitHub {src['repo']} at commit {src['commit']}, {upstream}",
+            "url": f"https://raw.githubusercontent.com/{src['repo']}/{src['commit']}/{upstream}",
+        })
+    return out
+
+
+def fetch_mirror(data_dir: Path, mirror: Path | None, entries: list[dict], quiet: bool = False) -> tuple[list[dict], list[str]]:
+    """Check each mirror entry in ``mirror`` (no copy) or download it from its public source into
+    ``<data_dir>/mirror/<rel>``. -> (entries present and verified, each with its absolute ``path``; errors)."""
+    ok, errors, fetched = [], [], 0
+    for e in entries:
+        cands = ([Path(mirror) / e["rel"]] if mirror else []) + [Path(data_dir) / "mirror" / e["rel"]]
+        hit = next((p for p in cands if p.is_file() and sha256_of(p) == e["sha256"]), None)
+        if hit is None:
+            dst = Path(data_dir) / "mirror" / e["rel"]
+            try:
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                part = dst.with_suffix(dst.suffix + ".part")
+                with urllib.request.urlopen(e["url"], timeout=60) as r, open(part, "wb") as f:
+                    shutil.copyfileobj(r, f)
+                got = sha256_of(part)
+                if got != e["sha256"]:
+                    part.unlink()
+                    errors.append(f"{e['rel']}: checksum mismatch (expected sha256 {e['sha256']}, downloaded {got}); not installed")
+                    continue
+                part.replace(dst)
+                hit, fetched = dst, fetched + 1
+            except (urllib.error.URLError, OSError, ValueError) as err:
+                where = f"not in the mirror {mirror} and " if mirror else ""
+                errors.append(f"{e['rel']}: {where}could not be downloaded from {e['url']} ({err})")
+                continue
+        ok.append({**e, "path": str(hit.resolve())})
+    if not quiet:
+        print(f"  mirror sources: {len(ok)}/{len(entries)} files verified"
+              + (f" in {mirror}" if mirror else "") + (f", {fetched} downloaded" if fetched else ""), flush=True)
+    return ok, errors
+
+
 def write_sources(data_dir: Path, entries: list[dict]) -> Path:
     doc = {
-        "$comment": "Where each training/evaluation file came from and its licence (written by `python -m training fetch`).",
+        "$comment": "Where each training/evaluation file came from and its licence (written by `python -m training fetch`). "
+                    "Mirror files have a 'path' (read in place, never copied).",
         "files": [
             {
                 "file": e["file"], "sha256": e["sha256"], "dataset": e["dataset"], "licence": e["licence"],
-                "source": ORIGIN_TEXT[e["origin"]], "member": e["member"], "use": e["use"],
+                "source": e.get("source") or ORIGIN_TEXT[e["origin"]], "member": e["member"], "use": e["use"],
+                **({"path": e["path"]} if e.get("path") else {}),
             }
             for e in entries
         ],
@@ -178,8 +283,16 @@ def write_sources(data_dir: Path, entries: list[dict]) -> Path:
     return path
 
 
-def fetch(data_dir: Path = DEFAULT_DATA, files: list[dict] | None = None, quiet: bool = False) -> list[Path]:
-    """Make sure every file is in data_dir with the right sha256. Raises FetchError."""
+def fetch(
+    data_dir: Path = DEFAULT_DATA,
+    files: list[dict] | None = None,
+    quiet: bool = False,
+    mirror: Path | None = None,
+    mirror_entries: list[dict] | None = None,
+) -> list[Path]:
+    """Make sure every file is in data_dir with the right sha256, and every mirror file (``mirror_entries``,
+    default ``mirror_files()``; none when ``mirror`` is None and ``mirror_entries`` is None) is in the mirror or
+    downloaded. Raises FetchError (after writing SOURCES.json for what is present)."""
     files = FILES if files is None else files
     data_dir = Path(data_dir)
     data_dir.mkdir(parents=True, exist_ok=True)
@@ -226,6 +339,10 @@ def fetch(data_dir: Path = DEFAULT_DATA, files: list[dict] | None = None, quiet:
                     print(f"  {e['file']}: fetched from {ORIGIN_TEXT[origin].split(' (')[0]}, sha256 ok", flush=True)
     # SOURCES.json lists every file that is present and verified
     ok = [e for e in files if (data_dir / e["file"]).is_file() and sha256_of(data_dir / e["file"]) == e["sha256"]]
+    if mirror is not None or mirror_entries is not None:
+        m_ok, m_err = fetch_mirror(data_dir, mirror, mirror_files() if mirror_entries is None else mirror_entries, quiet)
+        ok += m_ok
+        errors += m_err
     write_sources(data_dir, ok)
     if errors:
         raise FetchError("\n".join(errors))
@@ -235,14 +352,22 @@ def fetch(data_dir: Path = DEFAULT_DATA, files: list[dict] | None = None, quiet:
 def main_fetch(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m training fetch", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA, help="data folder (default: <repo>/.cache/data)")
+    ap.add_argument("--mirror", type=Path, default=None,
+                    help="folder holding the mirror sources (Bandai Namco, CMU 131) as in training/mirror_manifest.json "
+                         f"(default: {DEFAULT_MIRROR} where it exists); files are read there, never copied")
+    ap.add_argument("--no-mirror", action="store_true", help="only the registry files (no Bandai Namco / CMU 131)")
     args = ap.parse_args(argv)
-    print(f"fetch: data folder {args.data}", flush=True)
+    mirror = None if args.no_mirror else (args.mirror or (DEFAULT_MIRROR if DEFAULT_MIRROR.is_dir() else None))
+    if args.mirror is not None and not args.mirror.is_dir():
+        print(f"fetch failed: --mirror {args.mirror} is not a folder", file=sys.stderr, flush=True)
+        return 1
+    print(f"fetch: data folder {args.data}" + (f", mirror {mirror}" if mirror else ""), flush=True)
     try:
-        fetch(args.data)
+        fetch(args.data, mirror=mirror, mirror_entries=[] if args.no_mirror else mirror_files())
     except FetchError as err:
         print(f"fetch failed:\n{err}", file=sys.stderr, flush=True)
         return 1
-    print(f"fetch: all {len(FILES)} files present and verified; licences in {args.data / 'SOURCES.json'}", flush=True)
+    print(f"fetch: every file present and verified; licences in {args.data / 'SOURCES.json'}", flush=True)
     return 0
 
 

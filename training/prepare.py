@@ -267,7 +267,7 @@ def default_files(data_dir: Path) -> list[tuple[Path, str]]:
     src = data_dir / "SOURCES.json"
     if src.is_file():
         doc = json.loads(src.read_text())
-        return [(data_dir / e["file"], e.get("use", "train")) for e in doc.get("files", [])]
+        return [(Path(e["path"]) if e.get("path") else data_dir / e["file"], e.get("use", "train")) for e in doc.get("files", [])]
     return [(p, "train") for p in sorted(data_dir.glob("*.bvh"))]
 
 

@@ -1,0 +1,57 @@
+"""`fetch --mirror`: the Bandai Namco / CMU 131 sources are checked in place (never copied), downloaded from
+their public source when missing, and a wrong sha256 names the file."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from training import fetch as Fe
+from training.prepare import default_files
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _entry(rel: str, data: bytes, url: str) -> dict:
+    e = {"file": Path(rel).name, "rel": rel, "sha256": hashlib.sha256(data).hexdigest(), "dataset": "d",
+         "licence": "l", "origin": "mirror", "member": rel, "use": "train", "source": "s", "url": url}
+    return e
+
+
+def test_manifest_knows_every_mirror_folder():
+    entries = Fe.mirror_files()
+    assert len(entries) == 174 + 336 + 3
+    assert {e["dataset"] for e in entries} == {m["dataset"] for m in Fe.MIRROR_SOURCES}
+    e = next(x for x in entries if x["file"] == "131_01.bvh")
+    assert e["url"] == ("https://raw.githubusercontent.com/yuki-koyama/bvh11/"
+                        "c9072174fe89e0bf9776a092179b464ea39975e5/resources/131_01.bvh")
+    shared = REPO.parent / "shared" / "data" / "SHA256SUMS"
+    if shared.is_file():  # the manifest is that folder's SHA256SUMS
+        sums = {ln.split()[1][2:]: ln.split()[0] for ln in shared.read_text().splitlines() if ln.strip()}
+        assert all(sums[x["rel"]] == x["sha256"] for x in entries)
+
+
+def test_mirror_in_place_download_and_mismatch(tmp_path):
+    mirror, data, remote = tmp_path / "mirror", tmp_path / "data", tmp_path / "remote"
+    (mirror / "cmu").mkdir(parents=True)
+    remote.mkdir()
+    (mirror / "cmu" / "a.bvh").write_bytes(b"AAA")
+    (remote / "b.bvh").write_bytes(b"BBB")
+    (mirror / "cmu" / "c.bvh").write_bytes(b"not C")
+    entries = [
+        _entry("cmu/a.bvh", b"AAA", "file:///nonexistent/a.bvh"),
+        _entry("cmu/b.bvh", b"BBB", (remote / "b.bvh").as_uri()),
+        _entry("cmu/c.bvh", b"CCC", "file:///nonexistent/c.bvh"),
+    ]
+    with pytest.raises(Fe.FetchError, match="cmu/c.bvh"):
+        Fe.fetch(data, files=[], quiet=True, mirror=mirror, mirror_entries=entries)
+    doc = json.loads((data / "SOURCES.json").read_text())
+    paths = {f["file"]: f["path"] for f in doc["files"]}
+    assert paths["a.bvh"] == str((mirror / "cmu" / "a.bvh").resolve())  # read in place
+    assert paths["b.bvh"] == str((data / "mirror" / "cmu" / "b.bvh").resolve())  # downloaded, checked
+    assert "c.bvh" not in paths and not (data / "a.bvh").exists()
+    files = dict((p.name, p) for p, _ in default_files(data))
+    assert files["a.bvh"] == mirror / "cmu" / "a.bvh" or files["a.bvh"].resolve() == (mirror / "cmu" / "a.bvh").resolve()
