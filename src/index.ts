@@ -51,7 +51,7 @@ export { resampleMotion, resampledFrameCount } from './retarget/resample.js';
 // The learned retargeter: model bundle, features, sessions, createRetargeter.
 export {
   BundleError, loadBundle,
-  type BundleSource, type ModelBundle, type ModelMeta, type TrainingDataEntry,
+  type BundleSource, type ModelBundle, type ModelMeta, type RootNormalisation, type TrainingDataEntry,
 } from './model/bundle.js';
 export {
   INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, type InputFeatures,

@@ -123,6 +123,7 @@ describe('validateMeta errors name the field', () => {
     ['training.data', (m: any) => { m.training.data = {}; }, 'field "training.data" must be an array'],
     ['training.data[0].licence', (m: any) => { m.training.data = [{ file: 'a.bvh', sha256: 'ab' }]; }, 'field "training.data[0].licence" is missing'],
     ['metrics', (m: any) => { m.metrics = 3; }, 'field "metrics" must be an object'],
+    ['rootNormalisation', (m: any) => { m.rootNormalisation = 'legs'; }, 'field "rootNormalisation" must be one of "hip", "height", got "legs"'],
   ])('%s', (field, change, msg) => {
     const e = errorOf(meta(change));
     expect(e.message).toContain(msg);
@@ -136,5 +137,10 @@ describe('validateMeta errors name the field', () => {
 
   it('accepts the fixture', () => {
     expect(validateMeta(META).name).toBe('tiny-fixture');
+  });
+
+  it('reads rootNormalisation, "height" when absent (models before issue 11)', () => {
+    expect(validateMeta(meta((m) => { delete m.rootNormalisation; })).rootNormalisation).toBe('height');
+    expect(validateMeta(meta((m) => { m.rootNormalisation = 'hip'; })).rootNormalisation).toBe('hip');
   });
 });

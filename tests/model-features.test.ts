@@ -3,7 +3,7 @@ import { describe, expect, it } from 'vitest';
 import canonical from '../contract/canonical.json' with { type: 'json' };
 import { restPositions } from '../src/math/fk.js';
 import { qfromAxisAngle, type Quat } from '../src/math/quat.js';
-import { buildInputFeatures, decodeOutput, normaliseFeatures } from '../src/model/features.js';
+import { buildInputFeatures, decodeOutput, normaliseFeatures, rootScale } from '../src/model/features.js';
 import { height, hipHeight } from '../src/skeleton/height.js';
 import type { Motion, Skeleton } from '../src/skeleton/types.js';
 
@@ -149,5 +149,29 @@ describe('normaliseFeatures and decodeOutput', () => {
     expect(m.rootPositions[1]).toBeCloseTo(0.5 * H, 4);
     expect(m.rootPositions[2]).toBeCloseTo(-3, 5);
     expect(m.rootPositions[5]).toBeCloseTo(-0.2 * H - 3, 4);
+  });
+});
+
+describe('rootNormalisation "hip" (issue 11)', () => {
+  it('measures r in the source hip height and decodes it in the target hip height', () => {
+    const src = skeleton();
+    const tgt = skeleton(1.3);
+    const m = motion(src, 2, (t) => [10 * t, 90, 0]);
+    const { features, origin } = buildInputFeatures(m, tgt.offsets, 'hip');
+    const L = hipHeight(src);
+    expect(features[CH + R]).toBeCloseTo(10 / L, 6);
+    expect(features[R + 1]).toBeCloseTo(90 / L, 6);
+    // passing r through unchanged puts the root at the hip-height ratio: where the copy puts it
+    const y = new Float32Array(2 * 91);
+    for (let t = 0; t < 2; t++) {
+      y.set([1, 0, 0, 0], t * 91);
+      y.set(features.subarray(t * CH + R, t * CH + R + 3), t * 91 + 88);
+    }
+    const out = decodeOutput(y, tgt, origin, 30, 'hip');
+    const k = hipHeight(tgt) / hipHeight(src);
+    expect(out.rootPositions[3]).toBeCloseTo(10 * k, 4);
+    expect(out.rootPositions[4]).toBeCloseTo(90 * k, 4);
+    expect(rootScale(tgt, 'hip')).toBeCloseTo(hipHeight(tgt), 6);
+    expect(rootScale(tgt)).toBeCloseTo(height(tgt), 6);
   });
 });

@@ -270,6 +270,7 @@ def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data
         "padLeft": int(pl),
         "padRight": int(pr),
         "causal": bool(getattr(gen, "causal", False)),
+        "rootNormalisation": str(config.get("model", {}).get("root_norm", "height")),
         "inputBlocks": [{"name": n, "size": int(s)} for n, s in INPUT_BLOCKS],
         "outputBlocks": [{"name": n, "size": int(s)} for n, s in OUTPUT_BLOCKS],
         "normalisation": {"mean": [float(v) for v in np.asarray(norm["mean"], np.float64)],

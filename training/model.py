@@ -153,8 +153,9 @@ class Generator(TemporalConvNet):
         self.register_buffer("in_mean", torch.zeros(in_channels))
         self.register_buffer("in_std", torch.ones(in_channels))
         if self.input_skip:
-            # start from the copy retarget: small last layer
-            nn.init.normal_(self.head.weight, std=1e-3)
+            # start exactly from the copy retarget: a zero last layer (a small random one made the root jitter
+            # by about 1 cm per frame at step 0, 40 cm/s of foot skate)
+            nn.init.zeros_(self.head.weight)
             nn.init.zeros_(self.head.bias)
 
     def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:

@@ -118,12 +118,29 @@ def _deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+def _read_config(path: str, seen: tuple = ()) -> dict:
+    """A config file with its ``"extends"`` chain resolved (a path relative to the file: that config first,
+    this one merged over it)."""
+    p = Path(path).resolve()
+    if p in seen:
+        raise ValueError(f"{path}: 'extends' loops back to itself")
+    with open(p, "r", encoding="utf-8") as f:
+        try:
+            doc = json.load(f)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: not valid JSON ({e})") from e
+    base = doc.pop("extends", None)
+    if base is None:
+        return doc
+    return _deep_merge(_read_config(str(p.parent / base), seen + (p,)), doc)
+
+
 def load_config(path: str | None = None, overrides: dict | None = None) -> dict:
-    """DEFAULT_CONFIG merged with the JSON file at ``path`` (keys starting with "$" are comments)."""
+    """DEFAULT_CONFIG merged with the JSON file at ``path`` (keys starting with "$" are comments; ``"extends":
+    "other.json"`` merges the file over that config)."""
     cfg = copy.deepcopy(DEFAULT_CONFIG)
     if path:
-        with open(path, "r", encoding="utf-8") as f:
-            cfg = _deep_merge(cfg, json.load(f))
+        cfg = _deep_merge(cfg, _read_config(path))
     if overrides:
         cfg = _deep_merge(cfg, overrides)
     return cfg

@@ -9,6 +9,11 @@ import { CANONICAL_JOINTS, CANONICAL_PARENTS, HEIGHT_JOINTS, INPUT_BLOCKS, OUTPU
 
 export type { FeatureBlock } from '../contract.js';
 
+/** The root length scales a model may use (model.json `rootNormalisation`). */
+export type RootNormalisation = 'hip' | 'height';
+/** Accepted values of `rootNormalisation`. */
+export const ROOT_NORMALISATIONS: readonly RootNormalisation[] = ['hip', 'height'];
+
 /** One training file and its licence. */
 export interface TrainingDataEntry {
   file: string;
@@ -36,6 +41,11 @@ export interface ModelMeta {
   inputBlocks: FeatureBlock[];
   /** Per-frame output channels in order: q (4J), r (3). */
   outputBlocks: FeatureBlock[];
+  /**
+   * The length L the root channels r are measured in, in and out: `'hip'` the rest hip height (models from
+   * issue 11 on), `'height'` the body height H (the paper; the default when model.json has no such field).
+   */
+  rootNormalisation: RootNormalisation;
   /**
    * Input normalisation `(x - mean) / std`, each `[F_in]`, then, where `clip` is given, the channels of the
    * named input blocks are clamped to `[-clip.limit, clip.limit]` (docs/ARCHITECTURE.md, "Network features").
@@ -214,6 +224,11 @@ export function validateMeta(json: unknown): ModelMeta {
   const outputBlocks = blocks(m, 'outputBlocks', OUTPUT_BLOCKS);
   const fIn = inputBlocks.reduce((a, b) => a + b.size, 0);
 
+  const rn = m.rootNormalisation === undefined ? 'height' : m.rootNormalisation;
+  if (typeof rn !== 'string' || !(ROOT_NORMALISATIONS as readonly string[]).includes(rn)) {
+    fail('rootNormalisation', `must be one of ${ROOT_NORMALISATIONS.map((v) => `"${v}"`).join(', ')}, got ${JSON.stringify(rn)}`);
+  }
+
   const norm = obj(m, 'normalisation');
   numberArray(norm, 'mean', 'normalisation.mean', fIn);
   const std = numberArray(norm, 'std', 'normalisation.std', fIn);
@@ -269,7 +284,7 @@ export function validateMeta(json: unknown): ModelMeta {
   if (t.codeVersion !== undefined && typeof t.codeVersion !== 'string') fail('training.codeVersion', 'must be a string');
   if (m.metrics !== undefined && !isObject(m.metrics)) fail('metrics', 'must be an object');
 
-  return m as unknown as ModelMeta;
+  return { ...m, rootNormalisation: rn } as unknown as ModelMeta;
 }
 
 /** True under Node.js (not in a browser or a worker). */

@@ -4,15 +4,22 @@
  * Per frame t, 223 channels for 22 joints, in this order:
  *  - p (66): `inv(G_root) * (pos_j - pos_root)`, FK of the source rotations on the source skeleton, cm;
  *  - q (88): local unit quaternions (w, x, y, z), the root's global, sign chosen with w >= 0;
- *  - r (3):  `(x - x0, y, z - z0) / H(source)`, (x0, z0) the first frame's horizontal root position;
+ *  - r (3):  `(x - x0, y, z - z0) / L(source)`, (x0, z0) the first frame's horizontal root position;
  *  - s (66): the target's canonical offsets, root row zero, cm (the same for every frame).
- * Output per frame (91): q (88, raw, normalised here per joint) then r (3, root in target heights).
+ * Output per frame (91): q (88, raw, normalised here per joint) then r (3, root in L(target)).
+ * L is the model's root length scale (model.json `rootNormalisation`): the rest hip height (`'hip'`) or the
+ * body height H (`'height'`, the paper's).
  */
 import { JOINT_COUNT } from '../contract.js';
 import { forwardKinematics, type FkResult } from '../math/fk.js';
 import { qnormalizeAll } from '../math/quat.js';
-import { height } from '../skeleton/height.js';
+import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion, Skeleton } from '../skeleton/types.js';
+
+/** The root length scale L(s) in cm: hip height for `'hip'`, body height H for `'height'`. */
+export function rootScale(skeleton: Skeleton, rootNormalisation: 'hip' | 'height' = 'height'): number {
+  return rootNormalisation === 'hip' ? hipHeight(skeleton) : height(skeleton);
+}
 
 /** Number of canonical joints the features are built for (the contract's joint count). */
 export const FEATURE_JOINTS = JOINT_COUNT;
@@ -46,16 +53,19 @@ function checkMotion(m: Motion, what: string): void {
  * Build the network input of a canonical clip for a target skeleton.
  * @param source canonical 22-joint motion (rotations `[T, 22, 4]`, rootPositions `[T, 3]`).
  * @param targetOffsets the target's canonical offsets `[22 * 3]` in cm (its root row is ignored and written as 0).
+ * @param rootNormalisation the model's root length scale (model.json `rootNormalisation`).
  * @returns features `[T, 223]` (not normalised) and the origin `[x0, z0]`.
  */
-export function buildInputFeatures(source: Motion, targetOffsets: Float32Array): InputFeatures {
+export function buildInputFeatures(
+  source: Motion, targetOffsets: Float32Array, rootNormalisation: 'hip' | 'height' = 'height',
+): InputFeatures {
   checkMotion(source, 'buildInputFeatures');
   const J = FEATURE_JOINTS;
   if (targetOffsets.length !== J * 3) throw new Error(`buildInputFeatures: targetOffsets must be [${J}, 3], got length ${targetOffsets.length}`);
   const T = source.frameCount;
   const C = INPUT_CHANNELS;
-  const H = height(source.skeleton);
-  if (!(H > 0)) throw new Error(`buildInputFeatures: source height must be > 0, got ${H}`);
+  const H = rootScale(source.skeleton, rootNormalisation); // L(source), cm
+  if (!(H > 0)) throw new Error(`buildInputFeatures: source ${rootNormalisation === 'hip' ? 'hip height' : 'height'} must be > 0, got ${H}`);
   const { parents, offsets } = source.skeleton;
   const rot = source.rotations, root = source.rootPositions, tr = source.translations;
   const x0 = root[0], z0 = root[2];
@@ -99,7 +109,7 @@ export function buildInputFeatures(source: Motion, targetOffsets: Float32Array):
         features[o + 2] = sign * rot[qb + k + 2];
         features[o + 3] = sign * rot[qb + k + 3];
       }
-      // r: root position relative to the first frame's horizontal position, in source heights.
+      // r: root position relative to the first frame's horizontal position, in L(source).
       features[base + oR] = (root[f * 3] - x0) / H;
       features[base + oR + 1] = root[f * 3 + 1] / H;
       features[base + oR + 2] = (root[f * 3 + 2] - z0) / H;
@@ -147,16 +157,20 @@ export function normaliseFeatures(
  * @param target canonical 22-joint target skeleton.
  * @param origin `[x0, z0]` from {@link buildInputFeatures}.
  * @param fps frame rate of `y` (the model fps).
+ * @param rootNormalisation the model's root length scale (model.json `rootNormalisation`).
  * @returns motion with rotations `[T, 22, 4]` (each quaternion normalised; a zero one becomes identity)
- *   and rootPositions `[T, 3]` = `r * H(target) + (x0, 0, z0)`.
+ *   and rootPositions `[T, 3]` = `r * L(target) + (x0, 0, z0)`.
  */
-export function decodeOutput(y: Float32Array, target: Skeleton, origin: [number, number], fps: number): Motion {
+export function decodeOutput(
+  y: Float32Array, target: Skeleton, origin: [number, number], fps: number,
+  rootNormalisation: 'hip' | 'height' = 'height',
+): Motion {
   const J = FEATURE_JOINTS;
   if (target.parents.length !== J) throw new Error(`decodeOutput: expected a canonical ${J}-joint target, got ${target.parents.length} joints`);
   const C = OUTPUT_CHANNELS;
   if (y.length % C !== 0) throw new Error(`decodeOutput: output length ${y.length} is not a multiple of ${C}`);
   const T = y.length / C;
-  const H = height(target);
+  const H = rootScale(target, rootNormalisation); // L(target), cm
   const rotations = new Float32Array(T * J * 4);
   const rootPositions = new Float32Array(T * 3);
   for (let t = 0; t < T; t++) {

@@ -168,7 +168,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
       }
       const atModelFps = source.fps === meta.fps ? source : resampleMotion(source, meta.fps, modelFrames);
       const T = atModelFps.frameCount;
-      const { features, origin } = buildInputFeatures(atModelFps, target.offsets);
+      const { features, origin } = buildInputFeatures(atModelFps, target.offsets, meta.rootNormalisation);
       normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
       const y = await runWindowed(session, features, T, {
         pad: meta.pad,
@@ -176,7 +176,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
         onProgress: opts.onProgress,
         signal: opts.signal,
       });
-      const decoded = decodeOutput(y, target, origin, meta.fps);
+      const decoded = decodeOutput(y, target, origin, meta.fps, meta.rootNormalisation);
       const motion = decoded.fps === source.fps && decoded.frameCount === source.frameCount
         ? decoded
         : resampleMotion(decoded, source.fps, source.frameCount);
