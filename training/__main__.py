@@ -7,6 +7,7 @@ Commands:
   export    checkpoint -> public/models/<name>/{model.onnx, model.json, MODEL_CARD.md}
   evaluate  the evaluation protocol on the validation split, network vs the copy baseline
   renormalise  apply the input-normalisation rule (std floor, clamp) to an exported bundle, no retraining
+  evalset   link the files a config never trains on into one folder (for `npm run evaluate`)
 
 `python -m training <command> --help` for the options of each.
 """
@@ -55,7 +56,13 @@ def _renormalise(argv):
     return main_renormalise(argv)
 
 
-COMMANDS = {"fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "evaluate": _evaluate,
+def _evalset(argv):
+    from .evalset import main_evalset
+
+    return main_evalset(argv)
+
+
+COMMANDS = {"evalset": _evalset, "fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "evaluate": _evaluate,
             "renormalise": _renormalise}
 
 

@@ -12,6 +12,7 @@ explicit `pads` (zero: valid convolutions). Before anything is written, onnxrunt
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import shutil
 import subprocess
@@ -194,17 +195,25 @@ def training_data(config: dict, prepared: Path, sources_path: Path, data_dir: Pa
     if not names:
         names = [e["file"] for e in sources.values() if e.get("use", "train") == "train"]
     split = (config.get("data") or {}).get("split") or {}
+    include = (config.get("data") or {}).get("include")
+
+    def hit(name: str, patterns) -> bool:  # the rule of data.split_clips: exact names, stems or globs
+        key, stem = name.lower(), Path(name).stem.lower()
+        return any(fnmatch.fnmatchcase(key, p.lower()) or Path(p).stem.lower() == stem for p in patterns)
+
     tail = {k.lower(): v for k, v in (split.get("val_tail") or {}).items()}
-    whole = {k.lower() for k in split.get("val_whole") or []}
-    unseen = {k.lower() for k in split.get("unseen_skeleton") or []}
+    whole = list(split.get("val_whole") or [])
+    unseen = list(split.get("unseen_skeleton") or [])
     out = []
     for n in names:
         key = n.lower()
+        if include and not hit(n, include):
+            continue
         e = sources.get(key, {})
         role = "training"
-        if key in unseen:
+        if hit(n, unseen):
             role = "validation (unseen skeleton; not trained on)"
-        elif key in whole:
+        elif hit(n, whole):
             role = "validation (unseen motion; not trained on)"
         elif key in tail:
             role = f"training, last {tail[key]:.0%} held back for validation"
@@ -379,7 +388,7 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
     cfg = t["config"]
     m = cfg.get("model", {})
     tr = cfg.get("train", {})
-    lafan = any("CC BY-NC-ND" in (d.get("licence") or "") for d in t["data"])
+    lafan = any("CC BY-NC" in (d.get("licence") or "") for d in t["data"])
     lines = [
         f"# Model card: {meta['name']}",
         "",
@@ -392,9 +401,12 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
     ]
     if lafan:
         lines += [
-            "**Non-commercial use only.** The training data include LAFAN1 clips (Ubisoft La Forge), licensed "
-            "CC BY-NC-ND 4.0; these weights are derived from them, so they may be used for non-commercial purposes "
-            "only. Retrain on data you may use commercially (e.g. the CMU database) for other uses.",
+            "**Non-commercial use only.** The training data include "
+            + " and ".join(sorted({"LAFAN1 clips (Ubisoft La Forge, CC BY-NC-ND 4.0)" if "BY-NC-ND" in d["licence"]
+                                  else "Bandai Namco Research Motion Dataset clips (CC BY-NC 4.0)"
+                                  for d in t["data"] if "CC BY-NC" in (d.get("licence") or "")}))
+            + "; these weights are derived from them, so they may be used for non-commercial purposes only. "
+            "For other uses take the CMU-only model (public/models/cmu) or retrain on data you may use commercially.",
             "",
         ]
     lines += [
@@ -403,8 +415,15 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
         "| file | role | licence | sha256 |",
         "|---|---|---|---|",
     ]
-    for d in t["data"]:
-        lines.append(f"| {d['file']} | {d['role']} | {d.get('licence')} | `{(d.get('sha256') or '-')[:16]}...` |")
+    groups: dict = {}
+    for d in t["data"]:  # large datasets: one row per (dataset, role); every file is in model.json
+        groups.setdefault((d.get("dataset") or d["file"], d["role"], d.get("licence")), []).append(d)
+    for (ds, role, lic), ds_files in groups.items():
+        if len(ds_files) <= 3:
+            for d in ds_files:
+                lines.append(f"| {d['file']} | {role} | {lic} | `{(d.get('sha256') or '-')[:16]}...` |")
+        else:
+            lines.append(f"| {len(ds_files)} files of {ds} | {role} | {lic} | in model.json `training.data` |")
     split = (cfg.get("data") or {}).get("split")
     lines += [
         "",

@@ -41,7 +41,7 @@ const $ = <T extends HTMLElement>(sel: string): T => {
 };
 
 const params = new URLSearchParams(location.search);
-const MODEL_URL = new URL(params.get('model') ?? 'models/default/', document.baseURI).href;
+let modelUrl = new URL(params.get('model') ?? 'models/default/', document.baseURI).href;
 const SAMPLE_URL = new URL(params.get('sample') ?? 'samples/cmu_01_01_jumps.bvh', document.baseURI).href;
 const DEFAULT_TARGET = params.get('target') ?? 'child';
 const WINDOW = params.has('window') ? Number(params.get('window')) : undefined;
@@ -565,20 +565,42 @@ window.__tdcn = {
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
 const client = new RetargetClient(new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' }));
-const modelReady = client.init({
-  modelUrl: MODEL_URL, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
-}).then((info) => {
-  modelState = 'ready';
-  status.setBackend(info.backend);
-  $('#backend-badge').title += info.fallbacks.length ? `\nNot used: ${info.fallbacks.join('; ')}` : '';
-  $('#model-name').textContent = info.modelName;
-});
-modelReady.catch((e: unknown) => {
-  modelState = 'failed';
-  methods.setTdcnAvailable(false, 'The model could not be loaded');
-  status.noModel();
-  fail(`Could not load the model from ${MODEL_URL}; showing the classical copy`, e);
-  refreshView();
+let modelReady: Promise<void> = loadModel(modelUrl);
+
+/** (Re)load the model bundle at `url` in the worker; the loaded clips and target stay, the network result is redone. */
+function loadModel(url: string): Promise<void> {
+  modelUrl = url;
+  modelState = 'loading';
+  const ready = client.init({
+    modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
+  }).then((info) => {
+    modelState = 'ready';
+    methods.setTdcnAvailable(true);
+    status.setBackend(info.backend);
+    $('#backend-badge').title += info.fallbacks.length ? `\nNot used: ${info.fallbacks.join('; ')}` : '';
+    $('#model-name').textContent = info.modelName;
+  });
+  ready.catch((e: unknown) => {
+    modelState = 'failed';
+    methods.setTdcnAvailable(false, 'The model could not be loaded');
+    status.noModel();
+    fail(`Could not load the model from ${url}; showing the classical copy`, e);
+    refreshView();
+  });
+  return ready;
+}
+
+const modelSelect = $<HTMLSelectElement>('#model-select');
+{
+  const known = [...modelSelect.options].find((o) => new URL(o.value, document.baseURI).href === modelUrl);
+  if (known) modelSelect.value = known.value;
+  else modelSelect.add(new Option(params.get('model') ?? modelUrl, modelUrl, true, true));
+}
+modelSelect.addEventListener('change', () => {
+  status.loadingModel('loading model…');
+  tdcnResult = null;
+  modelReady = loadModel(new URL(modelSelect.value, document.baseURI).href);
+  modelReady.then(() => retargetNow(), () => undefined);
 });
 
 let stageBackend: 'webgpu' | 'webgl2' | null = null;

@@ -3,7 +3,7 @@
  * The tdcn-retarget command line.
  *
  *   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
- *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model DIR] [--clean-feet]
+ *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model default|cmu|DIR] [--clean-feet]
  *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
@@ -13,7 +13,7 @@
  * when complete, never over the source or target file (unless --force), and its folder is checked first.
  */
 import {
-  accessSync, closeSync, constants, fstatSync, openSync, readFileSync, readSync, realpathSync, renameSync, statSync,
+  accessSync, closeSync, constants, existsSync, fstatSync, openSync, readFileSync, readSync, realpathSync, renameSync, statSync,
   unlinkSync, writeFileSync,
 } from 'node:fs';
 import { basename, dirname, join, resolve } from 'node:path';
@@ -31,7 +31,7 @@ class UsageError extends Error {}
 const USAGE = `usage:
   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb
-                         [--method tdcn|copy] [--model DIR] [--window N]
+                         [--method tdcn|copy] [--model default|cmu|DIR] [--window N]
                          [--clean-feet]  (planted feet pinned, no foot below the floor: leg IK after the retarget)
                          (-o OUT.glb: the character with the animation; needs a character target)
                          [--units U] [--map Canonical=FileJoint ...]                (the source)
@@ -43,8 +43,20 @@ const USAGE = `usage:
 
 const UNITS = ['cm', 'm', 'mm', 'inch', 'cmu'];
 
-/** The bundled default model, next to the package root (src/cli or dist/cli -> ../../public/models/default). */
-export const DEFAULT_MODEL_DIR = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..', 'public', 'models', 'default');
+/** The bundled models, next to the package root (src/cli or dist/cli -> ../../public/models). */
+export const MODELS_DIR = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..', 'public', 'models');
+/** The bundled default model (non-commercial: see its MODEL_CARD.md). */
+export const DEFAULT_MODEL_DIR = join(MODELS_DIR, 'default');
+
+/**
+ * The model folder `--model` names: a bundled model's name (`default`, `cmu`: a folder of public/models)
+ * or a path to a bundle folder.
+ */
+export function modelDirOf(spec: string | undefined): string {
+  if (spec === undefined) return DEFAULT_MODEL_DIR;
+  if (/^[A-Za-z0-9_-]+$/.test(spec) && existsSync(join(MODELS_DIR, spec, 'model.json'))) return join(MODELS_DIR, spec);
+  return spec;
+}
 
 type Values = Record<string, string | boolean | string[] | undefined>;
 
@@ -419,7 +431,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   if (method === 'copy') {
     motion = copyRetarget(src.clip, rig.skeleton);
   } else {
-    const modelDir = (values.model as string | undefined) ?? DEFAULT_MODEL_DIR;
+    const modelDir = modelDirOf(values.model as string | undefined);
     const bundle = await loadBundle(modelDir).catch((e) => { throw named(modelDir, e); });
     const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'] }).catch((e) => { throw named(modelDir, e); });
     const result = await retargeter.retarget(src.clip, rig.skeleton, {

@@ -1,7 +1,7 @@
 /**
  * `npm run evaluate`: is the motion right? The evaluation protocol of DESIGN.md on any folder of BVH files.
  *
- *   npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model DIR]
+ *   npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model default|cmu|DIR]
  *                       [--methods tdcn,copy,tdcn-clean,copy-clean,three,three-aligned] [--out report.json]
  *                       [--max-frames N]
  *                       [--window N] [--threads N] [--no-uniform] [--no-cycle] [--plots DIR] [--plot-target NAME]
@@ -45,6 +45,13 @@ import { loadThreeSource, threeRetarget, type ThreeSource } from './three-retarg
 
 export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const DEFAULT_MODEL = join(REPO, 'public', 'models', 'default');
+
+/** `--model`: a bundled model's name (`default`, `cmu`: a folder of public/models, as the CLI's `--model`) or a path. */
+export function modelDirOf(spec: string | undefined): string {
+  if (spec === undefined) return DEFAULT_MODEL;
+  const named = join(REPO, 'public', 'models', spec);
+  return /^[A-Za-z0-9_-]+$/.test(spec) && existsSync(join(named, 'model.json')) ? named : spec;
+}
 export const ALL_METHODS = ['tdcn', 'copy', 'tdcn-clean', 'copy-clean', 'three', 'three-aligned'] as const;
 export type Method = (typeof ALL_METHODS)[number];
 
@@ -274,7 +281,7 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
   let model: ModelInfo | null = null;
   let retargeter: Retargeter | null = null;
   if (methods.some((m) => m.startsWith('tdcn'))) {
-    const dir = resolve(opts.model ?? DEFAULT_MODEL);
+    const dir = resolve(modelDirOf(opts.model));
     try {
       const m = await modelInfo(dir);
       model = m.info;
@@ -404,7 +411,7 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
 
 // ------------------------------------------------------------------------------------------------ the command
 
-const USAGE = `usage: npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model DIR]
+const USAGE = `usage: npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model default|cmu|DIR]
        [--methods ${ALL_METHODS.join(',')}] [--out report.json] [--max-frames N] [--window N] [--threads N]
        [--no-uniform] [--no-cycle] [--plots DIR] [--plot-target NAME] [--plot-clips N] [--plots-data FILE] [--quiet]`;
 
