@@ -592,6 +592,9 @@ def plot_losses(log_path: str | Path, png_path: str | Path, smooth: int = 50) ->
     steps = np.array([r["step"] for r in train])
     for ax, k in zip(axes.ravel(), keys):
         y = np.array([r.get(k, np.nan) for r in train], np.float64)
+        if not np.isfinite(y).any():  # a term this log does not have (older runs)
+            ax.set_visible(False)
+            continue
         ax.plot(steps, y, color="0.8", lw=0.5)
         if len(y) >= 2:
             n = max(1, min(smooth, len(y) // 5 or 1))

@@ -23,6 +23,8 @@ import {
 
 const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
 const FIXTURE = path.join(ROOT, 'tests/fixtures/tiny-model');
+/** The CMU-only bundle (issue 11): the model selector's second entry. */
+const CMU_MODEL = TRAINED && existsSync(path.join(ROOT, 'public/models/cmu/model.json'));
 const SAMPLE = readFileSync(path.join(ROOT, 'public/samples/cmu_01_01_jumps.bvh'), 'utf8');
 /** Model frames per inference window: several windows on the sample, short enough for SwiftShader. */
 const WINDOW = 64;
@@ -183,6 +185,25 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     expect(after!.frameCount).toBe(before!.frameCount);
     const diff = Math.max(...after!.positions.map((v, i) => Math.abs(v - before!.positions[i])));
     expect(diff).toBeGreaterThan(1);
+  }, 300_000);
+
+  it.skipIf(!CMU_MODEL)('switches to the CMU-only model and back, keeping the loaded clip and target', async () => {
+    const before = await last();
+    const source = await rec.page.evaluate(() => window.__tdcn.source());
+    await rec.page.selectOption('#model-select', 'models/cmu/');
+    await rec.page.waitForFunction(() => document.querySelector('#model-name')?.textContent === 'cmu', null, { timeout: 240_000 });
+    await rec.page.waitForFunction((g) => { const r = window.__tdcn.lastResult(); return !!r && r.method === 'tdcn' && JSON.stringify(r.positions.slice(0, 6)) !== g; },
+      JSON.stringify(before!.positions.slice(0, 6)), { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect(await rec.page.evaluate(() => window.__tdcn.source())).toEqual(source);
+    const r = await last();
+    expect(r!.target).toBe(before!.target);
+    expect(r!.frameCount).toBe(before!.frameCount);
+    expect(r!.positions.every(Number.isFinite)).toBe(true);
+    await rec.page.selectOption('#model-select', 'models/default/');
+    await rec.page.waitForFunction(() => document.querySelector('#model-name')?.textContent === 'default', null, { timeout: 240_000 });
+    await waitReady();
+    expect(rec.errors).toEqual([]);
   }, 300_000);
 
   it('exports a BVH with the target rig and the source frame count', async () => {
