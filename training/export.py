@@ -382,8 +382,29 @@ def summary_paragraph(steps: int, width, metrics: dict, ablation: dict | None) -
     return [text, ""]
 
 
+def rule_section(rule: dict, model: str, notes: list[str] | None = None) -> list[str]:
+    """The card's shipping-rule section: ``model``'s criteria from a ``scripts/shipping_rule.py --json`` file,
+    each with its number, limit and margin, the verdict and the notes (what was tried)."""
+    res = (rule.get("results") or {}).get(model)
+    if res is None:
+        raise ExportError(f"the shipping-rule JSON has no model '{model}' (it has {', '.join(rule.get('results') or {})})")
+    lines = ["## The shipping rule (training/README.md)", "",
+             f"Measured by `npm run evaluate` on {res.get('clips')} clips not used in training ({res.get('sources')}), "
+             "every target, and checked by `scripts/shipping_rule.py`:", "",
+             "| criterion | this model | limit | holds | margin |", "|---|---|---|---|---|"]
+    for r in res["criteria"]:
+        holds = "not measured" if r["ok"] is None else ("yes" if r["ok"] else "**no**")
+        lines.append(f"| {r['criterion']} | {_fmt(r['value'], 4)} | {_fmt(r['limit'], 4)} | {holds} | "
+                     f"{_fmt(r['margin'], 3)} |")
+    v = rule.get("verdict") or {}
+    lines += ["", f"{res['met']} of 6 criteria hold. Verdict of the rule: {v.get('ship')} ships ({v.get('why')}).", ""]
+    for n in notes or []:
+        lines += [n, ""]
+    return lines
+
+
 def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: bool, checkpoint: Path,
-                     ablation: dict | None = None) -> str:
+                     ablation: dict | None = None, rule: list[str] | None = None) -> str:
     t = meta["training"]
     cfg = t["config"]
     m = cfg.get("model", {})
@@ -484,6 +505,8 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
     else:
         lines.append("Not measured at export (run `python -m training evaluate --model <dir> --out eval.json`, then "
                      "export again with `--metrics eval.json`).")
+    if rule:
+        lines += [""] + rule
     lines += [
         "",
         "## Retraining on your own data",
@@ -553,7 +576,8 @@ def load_metrics(path: Path | None) -> dict | None:
 
 def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_path: Path | None = None,
                  sources: Path = DEFAULT_SOURCES, prepared: Path = DEFAULT_PREPARED, quiet: bool = False,
-                 ablation_path: Path | None = None) -> Path:
+                 ablation_path: Path | None = None, rule_path: Path | None = None, rule_model: str | None = None,
+                 notes: list[str] | None = None) -> Path:
     from .model import load_generator
 
     checkpoint = Path(checkpoint)
@@ -567,6 +591,12 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
     except Exception:
         data_dir = None
     steps = int((config.get("_checkpoint") or {}).get("step", 0))
+    rule = None
+    if rule_path is not None:
+        try:
+            rule = rule_section(json.loads(Path(rule_path).read_text()), rule_model or name, notes)
+        except (OSError, json.JSONDecodeError) as e:
+            raise ExportError(f"{rule_path}: {e}") from e
     metrics = load_metrics(metrics_path)
     ablation = load_metrics(ablation_path)
     run_dir = checkpoint.parent
@@ -612,9 +642,17 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
             print(f"export: no loss curve ({e})", file=sys.stderr)
     if curve is not None and curve != dest / "loss_curve.png":
         shutil.copyfile(curve, dest / "loss_curve.png")
+    if (run_dir / "log.jsonl").is_file():  # every loss per step, up to this checkpoint: the curve's data
+        with open(run_dir / "log.jsonl", encoding="utf-8") as src, open(dest / "log.jsonl", "w", encoding="utf-8") as dst:
+            for line in src:
+                try:
+                    if not steps or int(json.loads(line).get("step", 0)) <= steps:
+                        dst.write(line)
+                except json.JSONDecodeError:
+                    continue
     (dest / "model.json").write_text(dumps_compact(nan_to_none(meta)) + "\n")
     write_parity(gen, dest)
-    (dest / "MODEL_CARD.md").write_text(build_model_card(meta, log, metrics, curve is not None, checkpoint, ablation))
+    (dest / "MODEL_CARD.md").write_text(build_model_card(meta, log, metrics, curve is not None, checkpoint, ablation, rule))
     if not quiet:
         print(f"export: wrote {dest}/model.onnx, model.json, parity.json, MODEL_CARD.md" + (", loss_curve.png" if curve else ""))
     return dest
@@ -630,6 +668,9 @@ def main_export(argv: list[str] | None = None) -> int:
                     help="the evaluation JSON of an ablation trained at the same budget, compared in the card's summary")
     ap.add_argument("--sources", type=Path, default=DEFAULT_SOURCES, help="SOURCES.json with sha256 and licences")
     ap.add_argument("--prepared", type=Path, default=DEFAULT_PREPARED, help="prepared data folder (its index.json)")
+    ap.add_argument("--rule", type=Path, default=None, help="scripts/shipping_rule.py --json output: the card's rule section")
+    ap.add_argument("--rule-model", default=None, help="this model's name in --rule (default: --name)")
+    ap.add_argument("--note", action="append", default=[], help="a paragraph under the rule section (repeatable)")
     args = ap.parse_args(argv)
     import torch
 
@@ -639,7 +680,7 @@ def main_export(argv: list[str] | None = None) -> int:
         return 1
     try:
         export_model(args.checkpoint, args.name, args.out, args.metrics, args.sources, args.prepared,
-                     ablation_path=args.ablation_metrics)
+                     ablation_path=args.ablation_metrics, rule_path=args.rule, rule_model=args.rule_model, notes=args.note)
     except ExportError as e:
         print(f"export failed: {e}", file=sys.stderr)
         return 1

@@ -13,7 +13,7 @@ import onnxruntime as ort
 import pytest
 import torch
 
-from training.export import export_model, main_export
+from training.export import ExportError, export_model, main_export
 from training.model import build_generator
 from training.train import LOSS_TERMS
 
@@ -219,3 +219,27 @@ def test_export_of_an_earlier_snapshot_counts_only_its_part_of_the_log(tmp_path)
     card = (d / "MODEL_CARD.md").read_text()
     assert "steps: 7" in card and "3.5 s of step compute time" in card
     assert (d / "loss_curve.png").read_bytes()[:4] == b"\x89PNG"  # drawn from steps 1..7, not the run's plot
+    # the bundle carries the log up to the snapshot: every loss per step, readable from the repository
+    steps = [json.loads(x)["step"] for x in (d / "log.jsonl").read_text().splitlines()]
+    assert steps == list(range(1, 8))
+
+
+def test_card_rule_section_and_root_normalisation(tmp_path):
+    ckpt = _tiny_checkpoint(tmp_path / "checkpoint.pt", input_skip=True)
+    rule = {"results": {"new": {"clips": 3, "sources": "held-out", "met": 1, "criteria": [
+        {"criterion": "foot skate < copy (cm/s)", "value": 8.0, "limit": 9.0, "ok": True, "margin": -1.0},
+        {"criterion": "MSE_h long / short <= 1.2", "value": 1.5, "limit": 1.2, "ok": False, "margin": 0.3},
+        {"criterion": "foot_below_floor_frac <= copy + 0.02", "value": None, "limit": None, "ok": None, "margin": None},
+    ]}}, "verdict": {"ship": "new", "why": "more criteria met"}}  # fmt: skip
+    rp = tmp_path / "rule.json"
+    rp.write_text(json.dumps(rule))
+    d = export_model(ckpt, "x", tmp_path / "models", sources=_sources(tmp_path), prepared=tmp_path / "none", quiet=True,
+                     rule_path=rp, rule_model="new", notes=["Tried: a short run."])
+    card = (d / "MODEL_CARD.md").read_text()
+    assert "| MSE_h long / short <= 1.2 | 1.5 | 1.2 | **no** | 0.3 |" in card
+    assert "| foot_below_floor_frac <= copy + 0.02 | - | - | not measured | - |" in card
+    assert "1 of 6 criteria hold" in card and "Tried: a short run." in card
+    assert json.loads((d / "model.json").read_text())["rootNormalisation"] == "height"
+    with pytest.raises(ExportError, match="no model 'other'"):
+        export_model(ckpt, "y", tmp_path / "models", sources=_sources(tmp_path), prepared=tmp_path / "none",
+                     quiet=True, rule_path=rp, rule_model="other")
