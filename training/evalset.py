@@ -33,11 +33,14 @@ def _sources(data_dir: Path) -> list[tuple[str, Path, str]]:
             for e in doc.get("files", [])]
 
 
-def held_out_files(config: dict, data_dir: Path, per_pattern: int | None = None) -> list[tuple[str, Path, str]]:
-    """(file name, path, why) of the files the config never trains on, in pattern order."""
+def held_out_files(config: dict, data_dir: Path, per_pattern: int | None = None,
+                   skip: list[str] | None = None) -> list[tuple[str, Path, str]]:
+    """(file name, path, why) of the files the config never trains on, in pattern order; names matching a
+    ``skip`` glob are left out (to fit a time budget)."""
     split = config["data"]["split"]
     include = config["data"].get("include")
     files = sorted(_sources(data_dir), key=lambda t: t[0].lower())
+    files = [f for f in files if not any(fnmatch.fnmatchcase(f[0].lower(), p.lower()) for p in skip or [])]
     out, seen = [], set()
     groups = [("unseen motion", split.get("val_whole") or []), ("unseen skeleton", split.get("unseen_skeleton") or [])]
     for why, patterns in groups:
@@ -66,10 +69,11 @@ def main_evalset(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA, help="data folder with SOURCES.json (default .cache/data)")
     ap.add_argument("--out", type=Path, required=True, help="folder to fill with links (emptied of links first)")
     ap.add_argument("--per-pattern", type=int, default=None, help="at most N files per split pattern")
+    ap.add_argument("--skip", action="append", default=[], help="leave out files matching this glob (repeatable)")
     args = ap.parse_args(argv)
     try:
         cfg = load_config(args.config)
-        files = held_out_files(cfg, args.data, args.per_pattern)
+        files = held_out_files(cfg, args.data, args.per_pattern, args.skip)
     except (OSError, ValueError, KeyError) as e:
         print(f"evalset: {e}", file=sys.stderr)
         return 1
@@ -87,7 +91,7 @@ def main_evalset(argv: list[str] | None = None) -> int:
     for name, path, _ in files:
         os.symlink(path.resolve(), args.out / name)
     (args.out / "EVALSET.json").write_text(json.dumps(
-        {"config": str(args.config), "files": [{"file": n, "path": str(p), "why": w} for n, p, w in files]}, indent=1) + "\n")
+        {"config": str(args.config), "perPattern": args.per_pattern, "skip": args.skip, "files": [{"file": n, "path": str(p), "why": w} for n, p, w in files]}, indent=1) + "\n")
     print(f"evalset: {len(files)} held-out files linked in {args.out}")
     return 0
 

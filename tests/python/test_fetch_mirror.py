@@ -55,3 +55,28 @@ def test_mirror_in_place_download_and_mismatch(tmp_path):
     assert "c.bvh" not in paths and not (data / "a.bvh").exists()
     files = dict((p.name, p) for p, _ in default_files(data))
     assert files["a.bvh"] == mirror / "cmu" / "a.bvh" or files["a.bvh"].resolve() == (mirror / "cmu" / "a.bvh").resolve()
+
+
+def test_evalset_links_only_held_out_files(tmp_path):
+    from training.evalset import held_out_files, main_evalset
+
+    data = tmp_path / "data"
+    data.mkdir()
+    names = ["01_01.bvh", "01_03.bvh", "131_03.bvh", "dataset-1_dash_a_001.bvh", "dataset-1_dash_b_001.bvh",
+             "dataset-1_walk_a_001.bvh", "Boxing_Toes.bvh"]
+    for n in names:
+        (data / n).write_text("HIERARCHY\n")
+    doc = {"files": [{"file": n, "sha256": "0", "use": "eval-unseen" if n.startswith("Boxing") else "train"} for n in names]}
+    (data / "SOURCES.json").write_text(json.dumps(doc))
+    cfg = {"data": {"split": {"val_whole": ["01_03.bvh", "131_03.bvh", "dataset-1_dash_*"], "unseen_skeleton": []}}}
+    got = [f[0] for f in held_out_files(cfg, data)]
+    assert got == ["01_03.bvh", "131_03.bvh", "dataset-1_dash_a_001.bvh", "dataset-1_dash_b_001.bvh", "Boxing_Toes.bvh"]
+    got = [f[0] for f in held_out_files(cfg, data, per_pattern=1, skip=["boxing*"])]
+    assert got == ["01_03.bvh", "131_03.bvh", "dataset-1_dash_a_001.bvh"]
+    cfg_path = tmp_path / "c.json"
+    cfg_path.write_text(json.dumps(cfg))
+    out = tmp_path / "set"
+    assert main_evalset(["--config", str(cfg_path), "--data", str(data), "--out", str(out), "--per-pattern", "1"]) == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_symlink()) == sorted(
+        ["01_03.bvh", "131_03.bvh", "dataset-1_dash_a_001.bvh", "Boxing_Toes.bvh"])
+    assert all((out / n).resolve() == (data / n).resolve() for n in ["01_03.bvh"])
