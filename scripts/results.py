@@ -259,7 +259,7 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
         for label, r in paper.get("rows", {}).items():
             cells = []
             for name, _ in SCENARIOS + [("all", "all")]:
-                e = r.get(name, {})
+                e = r.get(name) or (r.get("average", {}) if name == "all" else {})
                 cells += [f(e.get("short")), f(e.get("long"))]
             L.append(f"| {label} | " + " | ".join(cells) + " |")
         L.append("")
