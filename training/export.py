@@ -430,6 +430,14 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
             "For other uses take the CMU-only model (public/models/cmu) or retrain on data you may use commercially.",
             "",
         ]
+    elif t["data"] and all("commercial use" in (d.get("licence") or "") for d in t["data"]):
+        lines += [
+            "**Commercial use allowed by its data.** Every training and validation file is CMU Graphics Lab Motion "
+            "Capture Database data, free for research and commercial use; CMU asks for this acknowledgement: 'The data "
+            "used in this project was obtained from mocap.cs.cmu.edu. The database was created with funding from NSF "
+            "EIA-0196217.' The code is MIT.",
+            "",
+        ]
     lines += [
         "## Training data",
         "",
