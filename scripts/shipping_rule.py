@@ -134,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"shipping_rule: {name}: {e}", file=sys.stderr)
             return 1
         results[name] = {"criteria": rows, "met": sum(1 for r in rows if r["ok"]), "score": score(rows, rep),
-                         "clips": len(rep.get("clips") or []), "sources": (rep.get("options") or {}).get("sources")}
+                         "clips": len(rep.get("sources") or []), "pairs": (rep["methods"]["tdcn"]).get("pairs"),
+                         "sources": (rep.get("options") or {}).get("sources")}
     best = max(results, key=lambda n: results[n]["score"])
     if best == today_name:
         why = f"no candidate is better than {today_name} by the rule's measures"

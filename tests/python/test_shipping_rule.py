@@ -18,7 +18,7 @@ def report(skate, copy_skate, short, long, uniform, cycle, below=None, below_cop
     if below is not None:
         t["foot_below_floor_frac"], c["foot_below_floor_frac"] = below, below_copy
     per = {f"preset:{k}": {"tdcn": {"foot_skate_cm_s": a}, "copy": {"foot_skate_cm_s": b}} for k, (a, b) in (presets or {}).items()}
-    return {"methods": {"tdcn": t, "copy": c}, "per_target": per, "clips": [1, 2], "options": {"sources": "d"}}
+    return {"methods": {"tdcn": t, "copy": c}, "per_target": per, "sources": [{"file": "a"}, {"file": "b"}], "options": {"sources": "d"}}
 
 
 def test_criteria_numbers_and_verdict(tmp_path):
@@ -37,6 +37,7 @@ def test_criteria_numbers_and_verdict(tmp_path):
     assert S.main(["--today", f"old={a}", "--candidate", f"new={b}", "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
     assert doc["verdict"]["ship"] == "new" and doc["results"]["new"]["met"] == 6 and doc["verdict"]["allCriteriaMet"]
+    assert doc["results"]["new"]["clips"] == 2
     # a candidate that is worse keeps today's model
     worse = report(11.0, 9.3, 1.0, 5.0, 0.01, 0.02)
     b.write_text(json.dumps(worse))
