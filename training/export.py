@@ -298,6 +298,7 @@ def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data
             "steps": int(steps),
             "codeVersion": git_version(),
             "checkpointCodeVersion": (config.get("_checkpoint") or {}).get("code_version"),
+            "normalisedUnderRule": (config.get("_checkpoint") or {}).get("normalisedUnderRule"),
             "stepSeconds": log.get("stepSeconds"),
         },
     }
@@ -471,6 +472,18 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
         f"normalised {', '.join(meta['normalisation']['clip']['blocks'])} clamped to +-{meta['normalisation']['clip']['limit']:g} "
         "(training/normalisation.py)",
         "",
+    ]
+    trained_under_rule = t.get("normalisedUnderRule")
+    if trained_under_rule is not None:
+        lines += [
+            "## Input normalisation",
+            "",
+            ("This model was trained with this input-normalisation rule (std floors and the p/s clamp), so training "
+             "and export use the same rule." if trained_under_rule else
+             "The checkpoint was trained before this rule; its stds were floored at export without retraining."),
+            "",
+        ]
+    lines += [
         "## Training",
         "",
         f"- steps: {t['steps']}; batch {tr.get('batch_size')}; Adam lr {cfg.get('optim', {}).get('lr')}, "
@@ -595,6 +608,12 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
 
         ck = torch.load(str(checkpoint), map_location="cpu", weights_only=False)
         config["_checkpoint"] = {**config.get("_checkpoint", {}), "code_version": ck.get("code_version")}
+        raw = (ck.get("normalisation") or {}).get("std")
+        if raw is not None:
+            from .normalisation import floor_std
+
+            raw = np.asarray(raw, np.float64)
+            config["_checkpoint"]["normalisedUnderRule"] = bool(np.allclose(floor_std(raw), raw, rtol=1e-6, atol=0))
         data_dir = ck.get("data_dir")
     except Exception:
         data_dir = None
