@@ -55,8 +55,8 @@ def criteria(report: dict, today: dict | None) -> list[dict]:
     lim = None if below_copy is None else below_copy + FLOOR_MARGIN
     add("foot_below_floor_frac <= copy + 0.02", below, lim, None if below is None or lim is None else below <= lim,
         "not in this report (the metric is issue 11 item 5)" if below is None else "source contact frames")
-    s, l = _num(t.get("mse_h_short")), _num(t.get("mse_h_long"))
-    ratio = None if not s else l / s
+    short, long_ = _num(t.get("mse_h_short")), _num(t.get("mse_h_long"))
+    ratio = None if not short else long_ / short
     add("MSE_h long / short <= 1.2", ratio, LONG_SHORT_MAX, ratio is not None and ratio <= LONG_SHORT_MAX, "against the copy")
     u = _num(t.get("uniform_scale_err"))
     add("uniform-scale error <= 0.005 H", u, UNIFORM_MAX, u is not None and u <= UNIFORM_MAX, "scales 0.5, 0.8, 1.25, 1.5")

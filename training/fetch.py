@@ -217,7 +217,7 @@ def mirror_files(manifest: Path = MIRROR_MANIFEST) -> list[dict]:
     except (OSError, json.JSONDecodeError) as e:
         raise FetchError(f"{manifest}: cannot read the mirror manifest ({e})") from e
     out = []
-    for i, f in enumerate(doc.get("files", [])):
+    for f in doc.get("files", []):
         rel = str(f.get("path", ""))
         src = next((m for m in MIRROR_SOURCES if rel.startswith(m["prefix"])), None)
         if src is None or not rel.lower().endswith(".bvh"):
