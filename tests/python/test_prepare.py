@@ -32,8 +32,13 @@ def prepared(tmp_path_factory):
     missing = [f for f in FILES if not (DATA / f).is_file()]
     if missing:
         pytest.skip(f"{missing} missing in {DATA}: run `python -m training fetch`")
+    # only the registry clips: `fetch` also lists the mirror's files (../shared/data) where that folder exists
+    data = tmp_path_factory.mktemp("data")
+    doc = json.loads((DATA / "SOURCES.json").read_text())
+    doc["files"] = [{**e, "path": str(DATA / e["file"])} for e in doc["files"] if e["file"] in FILES]
+    (data / "SOURCES.json").write_text(json.dumps(doc))
     out = tmp_path_factory.mktemp("prepared")
-    rc = main_prepare(["--data", str(DATA), "--out", str(out)])
+    rc = main_prepare(["--data", str(data), "--out", str(out)])
     assert rc == 0
     return out, json.loads((out / "index.json").read_text())
 
