@@ -10,6 +10,7 @@ import { buildCanonicalRig, canonicalise, canonicalToMotion } from './skeleton/c
 import { MappingError, type MappingOverride } from './skeleton/mapping.js';
 import { hipHeight } from './skeleton/height.js';
 
+/** Options of {@link importBvh}, {@link importParsedBvh} and {@link rigFromBvh}. */
 export interface ImportOptions {
   /** Named in every error message. */
   fileName?: string;

@@ -7,6 +7,7 @@
 import type { Motion } from '../skeleton/types.js';
 import { qmulAt, qrotAt } from './quat.js';
 
+/** The result of {@link forwardKinematics}. */
 export interface FkResult {
   /** World positions `[F, J, 3]`. */
   positions: Float32Array;

@@ -6,7 +6,9 @@
  * single-element helpers take an offset into the array so no temporary objects are made in hot loops.
  */
 
+/** A 3-vector (x, y, z), e.g. a position in cm. */
 export type Vec3 = [number, number, number];
+/** A quaternion (w, x, y, z); unit norm wherever it is a rotation. */
 export type Quat = [number, number, number, number];
 
 /** out[o] = a[ia] * b[ib] (Hamilton). `out` may alias `a` or `b`. */
@@ -40,18 +42,21 @@ export function qrotAt(
   out[o + 2] = vz + w * tz + (x * ty - y * tx);
 }
 
+/** The Hamilton product a * b (apply b, then a). */
 export function qmul(a: Quat, b: Quat): Quat {
   const out = new Float64Array(4);
   qmulAt(out, 0, a, 0, b, 0);
   return [out[0], out[1], out[2], out[3]];
 }
 
+/** The vector v rotated by the unit quaternion q (q v q*). */
 export function qrot(q: Quat, v: Vec3): Vec3 {
   const out = new Float64Array(3);
   qrotAt(out, 0, q, 0, v, 0);
   return [out[0], out[1], out[2]];
 }
 
+/** The conjugate (w, -x, -y, -z): the inverse rotation of a unit quaternion. */
 export function qconj(q: Quat): Quat {
   return [q[0], -q[1], -q[2], -q[3]];
 }
@@ -59,12 +64,14 @@ export function qconj(q: Quat): Quat {
 /** Inverse of a unit quaternion. */
 export const qinv = qconj;
 
+/** q scaled to unit norm; the identity for a zero (or non-finite) quaternion. */
 export function qnormalize(q: Quat): Quat {
   const n = Math.hypot(q[0], q[1], q[2], q[3]);
   if (!(n > 0)) return [1, 0, 0, 0];
   return [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
 }
 
+/** The identity rotation (1, 0, 0, 0). */
 export const QUAT_IDENTITY: Quat = [1, 0, 0, 0];
 
 /** Rotation of `angle` radians about the unit `axis`. */

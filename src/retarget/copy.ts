@@ -6,6 +6,13 @@
 import type { Motion, Skeleton } from '../skeleton/types.js';
 import { hipHeight } from '../skeleton/height.js';
 
+/**
+ * The classical copy retarget of a canonical clip onto a canonical target skeleton.
+ * @param source canonical 22-joint motion (any fps)
+ * @param target canonical 22-joint skeleton (offsets `[22, 3]`, cm)
+ * @returns the motion on `target`: the source's local rotations, the root path scaled by the hip-height ratio
+ * @throws Error when a skeleton has no positive hip height
+ */
 export function copyRetarget(source: Motion, target: Skeleton): Motion {
   const k = hipHeight(target) / hipHeight(source.skeleton);
   if (!Number.isFinite(k) || k <= 0) throw new Error('copyRetarget: a skeleton has no positive hip height');

@@ -24,6 +24,7 @@ export class MappingError extends Error {
 /** canonical joint name -> file joint name (or null to force a virtual joint). */
 export type MappingOverride = Record<string, string | null>;
 
+/** The result of {@link mapJoints}: the file joint of each canonical joint and the report of the choices. */
 export interface JointMapping {
   /** File joint index per canonical joint, -1 where virtual. */
   fileJoint: Int32Array;

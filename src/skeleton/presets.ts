@@ -8,6 +8,7 @@ import { scaleRig, type Proportions } from './proportions.js';
 import { parseBvh } from '../bvh/index.js';
 import { rigFromBvh } from '../io.js';
 
+/** A named target skeleton shipped with the library (`presetRig(name)` builds its rig). */
 export interface TargetPreset {
   name: string;
   description: string;
@@ -16,6 +17,7 @@ export interface TargetPreset {
   proportions?: Proportions;
 }
 
+/** The named target skeletons: the real rigs as captured and proportion variants of them. */
 export const TARGET_PRESETS: readonly TargetPreset[] = [
   { name: 'cmu', base: 'cmu', description: 'CMU mocap subject 01 (31 joints, CMU units), as captured' },
   { name: 'lafan1', base: 'lafan1', description: 'LAFAN1 actor (22 joints, cm), as captured' },

@@ -8,6 +8,7 @@ import type { CanonicalRig, Motion } from './types.js';
 import { CANONICAL_JOINTS, CANONICAL_PARENTS } from './canonical.js';
 import { buildCanonicalRig } from './canonicalise.js';
 
+/** Relative bone-length changes of a rig (each 1 = unchanged), for {@link scaleRig}. */
 export interface Proportions {
   /** Overall scale (1 = unchanged). */
   height?: number;
