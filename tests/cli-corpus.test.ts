@@ -111,6 +111,7 @@ const KINDS: Kind[] = [
   { name: 'all OFFSETs zero', text: BASE.replace(/OFFSET [^\n]*/g, 'OFFSET 0 0 0'), says: /the rig has no size: its hip height is 0 cm .*all OFFSETs zero/ },
   { name: 'a length too large for float32', text: withFrames(rows3.map((r) => r.replace(/^(\S+) \S+/, '$1 3e38'))), line: lineOf(BASE, 'ROOT Hips'), args: ['--units', 'inch'], says: /the Yposition channel at frame 1 of joint "Hips" is too large: in cm \(inch, x2\.54 to cm\) it exceeds float32's 3\.4e38; .*give the units/ },
   { name: 'a result too large for the target', text: withFrames(rows3.map((r) => r.replace(/^(\S+) \S+/, '$1 3e38'))), says: /out-\d+\.bvh: the result is not finite at joint "Hips", frame 1 \(Yposition = Infinity\)/ },
+  { name: 'a 200,000-deep chain (refused at its joint 20,001)', text: deepChain(200_000), line: lineOf(deepChain(20_001), 'JOINT J20000\n'), says: /more than 20000 joints, the limit per file/ },
   { name: 'more than 20,000 joints', text: deepChain(20_001), line: lineOf(deepChain(20_001), 'JOINT J20000\n'), says: /more than 20000 joints, the limit per file/ },
   { name: 'a mapping override naming no joint', text: BASE, args: ['--map', 'Head=Skull'], says: /mapping override: file joint 'Skull' for Head not found in the rig/ },
   { name: 'a mapping override against the hierarchy', text: BASE, args: ['--map', 'LeftHand=RightHand'], says: /is not below|not below/ },
