@@ -9,11 +9,12 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  JOINT_COUNT, TARGET_PRESETS, addAnimationToGltf, copyRetarget, exportBvh, gltfNodeTracks, importBvh, cleanFeet, motionPositions,
-  presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts, type SourceFootContacts,
-  type CanonicalRig, type ImportedClip, type MappingOverride, type Motion,
+  JOINT_COUNT, MAX_BVH_BYTES, TARGET_PRESETS, addAnimationToGltf, copyRetarget, decodeBvhBytes, exportBvh, gltfNodeTracks,
+  height, importBvh, cleanFeet, motionPositions, presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
+  type SourceFootContacts, type CanonicalRig, type ImportedClip, type MappingOverride, type Motion, type Units,
 } from '../src/index.js';
 import { CHARACTER_FILE, CharacterFigure, readCharacterFiles, type CharacterFiles } from './app/character.js';
+import { UnitsSelect } from './app/units-select.js';
 import { ErrorBanner, errorMessage } from './app/error-banner.js';
 import { bindFilePicker, installFileDrop } from './app/file-drop.js';
 import { InferenceStatus } from './app/inference-status.js';
@@ -51,10 +52,11 @@ const PROVIDERS: Backend[] = params.get('backend') === 'wasm' ? ['wasm']
 
 // ---------------------------------------------------------------------------------------------- state
 
-interface SourceState { imported: ImportedClip; text: string; override: MappingOverride; posed: PosedClip }
+/** `units`: chosen by the user; undefined = detected. */
+interface SourceState { imported: ImportedClip; text: string; override: MappingOverride; units?: Units; posed: PosedClip }
 type TargetBase =
   | { kind: 'preset'; name: string; rig: CanonicalRig }
-  | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; imported: ImportedClip }
+  | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; units?: Units; imported: ImportedClip }
   | { kind: 'character'; key: string; fileName: string; files: CharacterFiles; override: MappingOverride; rig: CanonicalRig; figure: CharacterFigure };
 interface Shown { motion: Motion; posed: PosedClip }
 /** A retarget's output; `cleaned` is its clean-feet version, made the first time "Clean feet" shows it. */
@@ -85,6 +87,14 @@ const methods = new MethodSwitch(
 const cleanBox = $<HTMLInputElement>('#clean-feet');
 cleanBox.addEventListener('change', () => { beginAction(); refreshView(); });
 const trajectory = new TrajectoryView($('#trajectory'));
+const sourceUnits = new UnitsSelect(
+  { wrap: $('#source-units-row'), select: $<HTMLSelectElement>('#source-units'), note: $('#source-units-note') },
+  (units) => rereadSource({ units }, `Could not read the source in ${units}`),
+);
+const targetUnits = new UnitsSelect(
+  { wrap: $('#target-units-row'), select: $<HTMLSelectElement>('#target-units'), note: $('#target-units-note') },
+  (units) => rereadTarget({ units }, `Could not read the target in ${units}`),
+);
 const mappingSource = new MappingPanel($('#mapping-source'), 'Source', (c, j) => overrideSource(c, j));
 const mappingTarget = new MappingPanel($('#mapping-target'), 'Target', (c, j) => overrideTarget(c, j));
 mappingSource.clear('No source loaded yet.');
@@ -163,10 +173,25 @@ function pose(motion: Motion): PosedClip {
   return { skeleton: motion.skeleton, positions: motionPositions(motion), frameCount: motion.frameCount };
 }
 
-function setSourceText(text: string, fileName: string, override: MappingOverride = {}): void {
-  const imported = importBvh(text, { fileName, mappingOverride: override });
+/** Show the reader's warnings for a file (e.g. frame lines beyond "Frames:" that were not read); none hides it. */
+function showWarnings(el: HTMLElement, warnings: readonly string[]): void {
+  el.hidden = warnings.length === 0;
+  el.textContent = warnings.map((w) => `⚠ ${w}`).join('\n');
+}
+
+/** The text of a dropped or opened file: UTF-8 or UTF-16, refused at once above the size limit. */
+async function fileText(file: File): Promise<string> {
+  if (file.size > MAX_BVH_BYTES) {
+    throw new Error(`${file.name}: the file is ${(file.size / 2 ** 20).toFixed(0)} MiB, above the limit of ` +
+      `${MAX_BVH_BYTES / 2 ** 20} MiB for one BVH file; split the clip into shorter files`);
+  }
+  return decodeBvhBytes(new Uint8Array(await file.arrayBuffer()));
+}
+
+function setSourceText(text: string, fileName: string, override: MappingOverride = {}, units?: Units): void {
+  const imported = importBvh(text, { fileName, mappingOverride: override, units });
   if (imported.clip.frameCount < 1) throw new Error(`${fileName}: the file has no frames`);
-  source = { imported, text, override, posed: pose(imported.clip) };
+  source = { imported, text, override, units, posed: pose(imported.clip) };
   generation++;
   tdcnResult = null;
   copyResult = null;
@@ -178,7 +203,9 @@ function setSourceText(text: string, fileName: string, override: MappingOverride
   $('#source-name').textContent = fileName;
   $('#source-info').textContent =
     `${imported.clip.frameCount} frames · ${round(imported.clip.fps)} fps · ${(imported.clip.frameCount / imported.clip.fps).toFixed(1)} s · ` +
-    `${imported.bvh.joints.length} joints · units ${imported.units}`;
+    `${imported.bvh.joints.length} joints`;
+  sourceUnits.show(imported.unitsChoice, height(imported.clip.skeleton));
+  showWarnings($('#source-warnings'), imported.warnings);
   renderSourceMapping();
   retargetNow();
 }
@@ -190,10 +217,10 @@ function setPresetTarget(name: string): void {
   retargetNow();
 }
 
-function setTargetText(text: string, fileName: string, override: MappingOverride = {}): void {
-  const imported = importBvh(text, { fileName, mappingOverride: override });
+function setTargetText(text: string, fileName: string, override: MappingOverride = {}, units?: Units): void {
+  const imported = importBvh(text, { fileName, mappingOverride: override, units });
   const key = fileName;
-  const t = { kind: 'file' as const, key, fileName, text, override, imported };
+  const t = { kind: 'file' as const, key, fileName, text, override, units, imported };
   targetFiles.set(key, t);
   targetBase = t;
   targetPanel.addFileTarget(key, fileName);
@@ -253,7 +280,7 @@ async function setCharacterTarget(files: CharacterFiles, override: MappingOverri
 async function loadSourceFile(file: File): Promise<void> {
   beginAction();
   try {
-    setSourceText(await file.text(), file.name);
+    setSourceText(await fileText(file), file.name);
   } catch (e) {
     fail(`Could not load ${file.name} as the source`, e);
   }
@@ -262,27 +289,48 @@ async function loadSourceFile(file: File): Promise<void> {
 async function loadTargetFile(file: File): Promise<void> {
   beginAction();
   try {
-    setTargetText(await file.text(), file.name);
+    setTargetText(await fileText(file), file.name);
   } catch (e) {
     fail(`Could not load ${file.name} as the target`, e);
     reselectTarget();
   }
 }
 
-function overrideSource(canonical: string, fileJoint: string | null): void {
+/** Read the source file again with another mapping or other units, keeping the playback position. */
+function rereadSource(change: { override?: MappingOverride; units?: Units }, title: string): void {
   if (!source) return;
-  const { text, imported, override } = source;
-  const next = { ...override, [canonical]: fileJoint };
+  const { text, imported } = source;
   beginAction();
   try {
     const keepFrame = playback.frame, wasPlaying = playback.playing;
-    setSourceText(text, imported.fileName, next);
+    setSourceText(text, imported.fileName, change.override ?? source.override, 'units' in change ? change.units : source.units);
     playback.seek(keepFrame);
     if (!wasPlaying) playback.pause();
   } catch (e) {
-    fail(`Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${imported.fileName}`, e);
+    fail(title, e);
     renderSourceMapping();
+    sourceUnits.show(source.imported.unitsChoice, height(source.imported.clip.skeleton));
   }
+}
+
+/** Read the file target again with another mapping or other units. */
+function rereadTarget(change: { override?: MappingOverride; units?: Units }, title: string): void {
+  if (!targetBase || targetBase.kind !== 'file') return;
+  const t = targetBase;
+  beginAction();
+  try {
+    setTargetText(t.text, t.fileName, change.override ?? t.override, 'units' in change ? change.units : t.units);
+  } catch (e) {
+    fail(title, e);
+    renderTargetMapping();
+    renderTargetInfo();
+  }
+}
+
+function overrideSource(canonical: string, fileJoint: string | null): void {
+  if (!source) return;
+  rereadSource({ override: { ...source.override, [canonical]: fileJoint } },
+    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${source.imported.fileName}`);
 }
 
 function overrideTarget(canonical: string, fileJoint: string | null): void {
@@ -296,14 +344,8 @@ function overrideTarget(canonical: string, fileJoint: string | null): void {
     return;
   }
   if (!targetBase || targetBase.kind !== 'file') return;
-  const { text, fileName, override } = targetBase;
-  beginAction();
-  try {
-    setTargetText(text, fileName, { ...override, [canonical]: fileJoint });
-  } catch (e) {
-    fail(`Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${fileName}`, e);
-    renderTargetMapping();
-  }
+  rereadTarget({ override: { ...targetBase.override, [canonical]: fileJoint } },
+    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${targetBase.fileName}`);
 }
 
 // --------------------------------------------------------------------------------------- retargeting
@@ -466,6 +508,13 @@ function renderTargetMapping(): void {
 
 function renderTargetInfo(): void {
   if (!targetRig || !targetBase) return;
+  if (targetBase.kind === 'file') {
+    targetUnits.show(targetBase.imported.unitsChoice, height(targetBase.imported.rig.skeleton));
+    showWarnings($('#target-warnings'), targetBase.imported.warnings);
+  } else {
+    targetUnits.hide();
+    showWarnings($('#target-warnings'), []);
+  }
   const s = targetRig.skeleton;
   const positions = restPositions(s.parents, s.offsets);
   let lo = Infinity, hi = -Infinity;

@@ -311,6 +311,60 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     }
   }, 300_000);
 
+  it('shows the units of the source and of a file target, and redoes the retarget when they are changed', async () => {
+    // State from the previous test: source no_left_toe.bvh (CMU units), target big_target.bvh (the same rig 1.3x).
+    expect(await rec.page.locator('#source-units-row').isVisible()).toBe(true);
+    expect(await rec.page.locator('#source-units').inputValue()).toBe('cmu');
+    expect(await rec.page.locator('#source-units-note').textContent()).toMatch(/^detected from the rig's size · height 13\d cm$/);
+    expect(await rec.page.locator('#target-units-row').isVisible()).toBe(true);
+    expect(await rec.page.locator('#target-units').inputValue()).toBe('cmu');
+    const before = (await last())!;
+    // The target read as cm instead: every target bone is 1/5.64 as long, and the retarget is redone.
+    await rec.page.selectOption('#target-units', 'cm');
+    const size = (o: number[]) => o.reduce((a, v) => a + Math.abs(v), 0);
+    await rec.page.waitForFunction((s0) => {
+      const r = window.__tdcn.lastResult();
+      return !!r && r.targetOffsets.reduce((a, v) => a + Math.abs(v), 0) < 0.5 * s0;
+    }, size(before.targetOffsets), { timeout: 240_000, polling: 200 });
+    await waitReady();
+    const asCm = (await last())!;
+    for (let i = 0; i < asCm.targetOffsets.length; i++) expect(asCm.targetOffsets[i]).toBeCloseTo(before.targetOffsets[i] * 0.45 / 2.54, 3);
+    expect(await rec.page.locator('#target-units-note').textContent()).toMatch(/^chosen · height \d+ cm$/);
+    // The source read as inches: its root path, so the result, changes; the note says it was chosen.
+    await rec.page.selectOption('#source-units', 'inch');
+    await rec.page.waitForFunction(() => document.querySelector('#source-units-note')?.textContent?.startsWith('chosen'), null, { timeout: 10_000 });
+    await waitReady();
+    const asInch = (await last())!;
+    expect(asInch.frameCount).toBe(before.frameCount);
+    expect(Math.max(...asInch.positions.map((v, i) => Math.abs(v - asCm.positions[i])))).toBeGreaterThan(1);
+    expect(await rec.page.locator('#source-units').inputValue()).toBe('inch');
+    // A preset target has no units to choose.
+    await rec.page.selectOption('#target-preset', 'child');
+    await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'preset:child', null, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect(await rec.page.locator('#target-units-row').isVisible()).toBe(false);
+    expect(rec.errors).toEqual([]);
+  }, 300_000);
+
+  it('shows the reader\'s warning for frame lines beyond "Frames:"', async () => {
+    const rows = cutBvh(SAMPLE, 60).replace('Frames: 60', 'Frames: 50');
+    await rec.page.setInputFiles('#bvh-input', { name: 'short_header.bvh', mimeType: 'text/plain', buffer: Buffer.from(rows) });
+    await rec.page.waitForFunction(() => window.__tdcn.source()?.fileName === 'short_header.bvh', null, { timeout: 10_000 });
+    await waitReady();
+    const warning = rec.page.locator('#source-warnings');
+    expect(await warning.isVisible()).toBe(true);
+    expect(await warning.textContent()).toMatch(/short_header\.bvh: 10 frame line\(s\) after the 50 declared by "Frames:" were ignored/);
+    expect((await last())!.frameCount).toBe(50);
+    // A clean file clears it; a UTF-16 file is read like any other.
+    await rec.page.setInputFiles('#bvh-input', { name: 'utf16.bvh', mimeType: 'text/plain', buffer: Buffer.from('\ufeff' + cutBvh(SAMPLE, 40), 'utf16le') });
+    await rec.page.waitForFunction(() => window.__tdcn.source()?.fileName === 'utf16.bvh', null, { timeout: 10_000 });
+    await waitReady();
+    expect(await warning.isVisible()).toBe(false);
+    expect((await last())!.frameCount).toBe(40);
+    expect(await rec.page.locator('#source-units').inputValue()).toBe('cmu'); // a new file: detected again
+    expect(rec.errors).toEqual([]);
+  }, 300_000);
+
   it('made no request outside its own origin', () => {
     expect(rec.foreign).toEqual([]);
   });
