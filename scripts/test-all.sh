@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `npm test`: every test suite of the project, in one command.
-#   1. the Python environment (.venv) and the training data (.cache/data), made when missing;
+#   1. the Python environment (.venv) and the registry clips (.cache/data), made when missing;
 #   2. static checks: the TypeScript type check of src/, web/, scripts/, tools/ and tests/ (tsconfig.json), the library
 #      alone without DOM types (tsconfig.build.json), and the Python lint (ruff, ruff.toml);
 #   3. TypeScript unit and parity tests (Vitest, Node);
@@ -12,7 +12,9 @@ cd "$(dirname "$0")/.."
 export OMP_WAIT_POLICY=PASSIVE
 
 bash scripts/setup-python.sh || exit 1
-.venv/bin/python -m training fetch || exit 1
+# the tests need only the registry clips; the mirror (Bandai Namco, CMU 131: ../shared/data or GitHub) is for
+# training, and tests that use it read ../shared/data directly where it exists
+.venv/bin/python -m training fetch --no-mirror || exit 1
 
 failed=()
 npx tsc -p tsconfig.json --noEmit || failed+=("typecheck")

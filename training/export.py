@@ -595,6 +595,17 @@ def load_metrics(path: Path | None) -> dict | None:
     return metrics
 
 
+def copy_log_until(src: Path, dst: Path, steps: int | None) -> None:
+    """Copy a run's log.jsonl keeping the lines of steps <= `steps` (all when falsy); unreadable lines are dropped."""
+    with open(src, encoding="utf-8") as fin, open(dst, "w", encoding="utf-8") as fout:
+        for line in fin:
+            try:
+                if not steps or int(json.loads(line).get("step", 0)) <= steps:
+                    fout.write(line)
+            except json.JSONDecodeError:
+                continue
+
+
 def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_path: Path | None = None,
                  sources: Path = DEFAULT_SOURCES, prepared: Path = DEFAULT_PREPARED, quiet: bool = False,
                  ablation_path: Path | None = None, rule_path: Path | None = None, rule_model: str | None = None,
@@ -656,13 +667,7 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
 
             with tempfile.TemporaryDirectory(prefix="tdcn-export-log-") as tmp:
                 part = Path(tmp) / "log.jsonl"
-                with open(run_dir / "log.jsonl", encoding="utf-8") as src, open(part, "w", encoding="utf-8") as dst:
-                    for line in src:
-                        try:
-                            if not steps or int(json.loads(line).get("step", 0)) <= steps:
-                                dst.write(line)
-                        except json.JSONDecodeError:
-                            continue
+                copy_log_until(run_dir / "log.jsonl", part, steps)
                 plot_losses(part, dest / "loss_curve.png")
             curve = dest / "loss_curve.png" if (dest / "loss_curve.png").is_file() else None
         except Exception as e:  # plotting is optional
@@ -670,13 +675,7 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
     if curve is not None and curve != dest / "loss_curve.png":
         shutil.copyfile(curve, dest / "loss_curve.png")
     if (run_dir / "log.jsonl").is_file():  # every loss per step, up to this checkpoint: the curve's data
-        with open(run_dir / "log.jsonl", encoding="utf-8") as src, open(dest / "log.jsonl", "w", encoding="utf-8") as dst:
-            for line in src:
-                try:
-                    if not steps or int(json.loads(line).get("step", 0)) <= steps:
-                        dst.write(line)
-                except json.JSONDecodeError:
-                    continue
+        copy_log_until(run_dir / "log.jsonl", dest / "log.jsonl", steps)
     (dest / "model.json").write_text(dumps_compact(nan_to_none(meta)) + "\n")
     write_parity(gen, dest)
     (dest / "MODEL_CARD.md").write_text(build_model_card(meta, log, metrics, curve is not None, checkpoint, ablation, rule))
