@@ -145,7 +145,8 @@ describe.skipIf(chromiumMissing).each(runs)('character target ($name)', (run) =>
     expect(warnings).toEqual([]);
     // Export BVH still works on the character's skeleton.
     const [bvh] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-bvh')]);
-    expect(readFileSync(await bvh.path(), 'utf8')).toMatch(/^HIERARCHY\nROOT Hips/);
+    const rootName = avatar ? 'Hips' : 'mixamorig:Hips'; // the made humanoid (no ../shared) carries Mixamo's prefix
+    expect(readFileSync(await bvh.path(), 'utf8').startsWith(`HIERARCHY\nROOT ${rootName}\n`)).toBe(true);
   }, 120_000);
 
   it('a broken or skinless file shows an error naming it and keeps the previous target', async () => {
