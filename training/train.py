@@ -519,10 +519,13 @@ class Trainer:
             flag = bool(t.item() > 0)
         return flag
 
-    def run(self, steps: int | None = None) -> dict:
+    def run(self, steps: int | None = None, snapshots: tuple[int, ...] = ()) -> dict:
+        """Train to ``steps`` (default ``train.steps``); at each step in ``snapshots`` also keep a copy
+        ``checkpoint-<step>.pt`` (for comparisons at matched steps: ablations, budgets)."""
         t = self.cfg["train"]
         total = int(steps if steps is not None else t["steps"])
         ck_every = int(t.get("checkpoint_every", 1000))
+        keep_at = set(int(s) for s in snapshots)
         val_every = int(t.get("val_every", 0) or 0)
         old = self._install_signals()
         bar = None
@@ -552,6 +555,8 @@ class Trainer:
                     break
                 if ck_every and self.step % ck_every == 0:
                     self.save_checkpoint()
+                if self.step in keep_at:
+                    self.save_checkpoint(self.out / f"checkpoint-{self.step}.pt")
             self.save_checkpoint()
         finally:
             if bar is not None:
@@ -626,6 +631,10 @@ def _parser() -> argparse.ArgumentParser:
         help="resume from --out/checkpoint.pt (or the given checkpoint); starts fresh if there is none",
     )  # fmt: skip
     p.add_argument("--force", action="store_true", help="start fresh even if --out already has a checkpoint")
+    p.add_argument(
+        "--snapshots", default="",
+        help="comma-separated steps at which to keep a copy checkpoint-<step>.pt beside checkpoint.pt",
+    )  # fmt: skip
     p.add_argument("--device", default=None, help="auto | cpu | cuda (default: the config's)")
     p.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     p.add_argument("--bf16", dest="bf16", action="store_true", default=None, help="bf16 autocast")
@@ -636,6 +645,12 @@ def _parser() -> argparse.ArgumentParser:
 def main_train(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    try:
+        snapshots = tuple(int(x) for x in args.snapshots.split(",") if x.strip())
+    except ValueError:
+        print(f"[train] --snapshots: expected comma-separated step numbers, got {args.snapshots!r}", file=sys.stderr)
+        return 2
+
     cfg = load_config(args.config)
     overrides: dict = {"train": {}}
     if args.steps is not None:
@@ -683,7 +698,7 @@ def main_train(argv: list[str] | None = None) -> int:
             f"val {'yes' if trainer.val_data else 'no'}",
             file=sys.stderr,
         )
-    last = trainer.run()
+    last = trainer.run(snapshots=snapshots)
     if trainer.is_main:
         print(f"[train] done at step {trainer.step}: " + json.dumps({k: round(v, 5) for k, v in last.items() if isinstance(v, float)}), file=sys.stderr)
     if trainer.distributed:
