@@ -78,3 +78,43 @@ export function motionPositions(m: Motion): Float32Array {
   const s = m.skeleton;
   return forwardKinematics(s.parents, s.offsets, m.rotations, m.rootPositions, m.translations).positions;
 }
+
+/**
+ * World positions `[F, n, 3]` of the joints `which` only, by forward kinematics over just their ancestors: the
+ * same numbers as {@link motionPositions} gives at those joints (same operations, float32 storage), for the
+ * steps that need a few joints of a long clip (the foot clean-up needs 4 of 22).
+ */
+export function jointPositions(m: Motion, which: readonly number[]): Float32Array {
+  const { parents, offsets } = m.skeleton;
+  const J = parents.length, F = m.frameCount, n = which.length;
+  const rot = m.rotations, root = m.rootPositions, tr = m.translations;
+  const chain: number[] = []; // every joint on a path from the root to one of `which`, in index order
+  const on = new Uint8Array(J);
+  for (const w of which) {
+    if (!(w >= 0 && w < J)) throw new Error(`jointPositions: joint index ${w} is outside 0..${J - 1}`);
+    for (let j = w; j >= 0 && !on[j]; j = parents[j]) on[j] = 1;
+  }
+  for (let j = 0; j < J; j++) if (on[j]) chain.push(j);
+  const g = new Float32Array(J * 4), p = new Float32Array(J * 3), tmp = new Float64Array(3);
+  const out = new Float32Array(F * n * 3);
+  for (let f = 0; f < F; f++) {
+    const qb = f * J * 4;
+    for (const j of chain) {
+      const pj = parents[j];
+      if (pj < 0) {
+        g[j * 4] = rot[qb + j * 4]; g[j * 4 + 1] = rot[qb + j * 4 + 1]; g[j * 4 + 2] = rot[qb + j * 4 + 2]; g[j * 4 + 3] = rot[qb + j * 4 + 3];
+        p[j * 3] = root[f * 3]; p[j * 3 + 1] = root[f * 3 + 1]; p[j * 3 + 2] = root[f * 3 + 2];
+        continue;
+      }
+      qmulAt(g, j * 4, g, pj * 4, rot, qb + j * 4);
+      if (tr) qrotAt(tmp, 0, g, pj * 4, tr, (f * J + j) * 3);
+      else qrotAt(tmp, 0, g, pj * 4, offsets, j * 3);
+      p[j * 3] = p[pj * 3] + tmp[0]; p[j * 3 + 1] = p[pj * 3 + 1] + tmp[1]; p[j * 3 + 2] = p[pj * 3 + 2] + tmp[2];
+    }
+    for (let k = 0; k < n; k++) {
+      const o = (f * n + k) * 3, w = which[k] * 3;
+      out[o] = p[w]; out[o + 1] = p[w + 1]; out[o + 2] = p[w + 2];
+    }
+  }
+  return out;
+}

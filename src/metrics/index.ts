@@ -7,6 +7,9 @@ import {
   SHORT_MIN_TAIL, SHORT_WINDOW,
 } from '../contract.js';
 
+/** Canonical indices of LeftFoot, LeftToeBase, RightFoot, RightToeBase (the contact columns, in order). */
+const FOOT_JOINT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+
 function checkSame(a: Float32Array, b: Float32Array, what: string): void {
   if (a.length !== b.length) throw new Error(`${what}: arrays differ in length (${a.length} vs ${b.length})`);
 }
@@ -56,29 +59,59 @@ function speedAt(p: Float32Array, J: number, F: number, j: number, f: number, fp
   const a = Math.max(0, f - 1), b = Math.min(F - 1, f + 1);
   const oa = (a * J + j) * 3, ob = (b * J + j) * 3;
   const dx = p[ob] - p[oa], dy = horizontal ? 0 : p[ob + 1] - p[oa + 1], dz = p[ob + 2] - p[oa + 2];
-  return (Math.hypot(dx, dy, dz) * fps) / (b - a);
+  return (Math.sqrt(dx * dx + dy * dy + dz * dz) * fps) / (b - a); // not Math.hypot: slow in V8 loops
 }
 
-function percentile(values: Float32Array, q: number): number {
-  const s = Float32Array.from(values).sort();
-  return s[Math.min(s.length - 1, Math.max(0, Math.floor(q * (s.length - 1))))];
+/**
+ * The q-quantile of `values` as the element of rank floor(q (n - 1)) of the sorted values (the same element a
+ * sort gives), by quickselect in O(n); `values` is reordered (pass a scratch copy).
+ */
+function selectRank(values: Float32Array | Float64Array, q: number): number {
+  const n = values.length;
+  const k = Math.min(n - 1, Math.max(0, Math.floor(q * (n - 1))));
+  let lo = 0, hi = n - 1;
+  while (hi > lo) {
+    // Median of three as the pivot; Hoare partition.
+    const mid = (lo + hi) >> 1;
+    const a = values[lo], b = values[mid], c = values[hi];
+    const pivot = a < b ? (b < c ? b : a < c ? c : a) : a < c ? a : b < c ? c : b;
+    let i = lo, j = hi;
+    while (i <= j) {
+      while (values[i] < pivot) i++;
+      while (values[j] > pivot) j--;
+      if (i <= j) { const t = values[i]; values[i] = values[j]; values[j] = t; i++; j--; }
+    }
+    if (k <= j) hi = j;
+    else if (k >= i) lo = i;
+    else return values[k];
+  }
+  return values[k];
 }
 
 /** Foot contacts `[F, 4]` (LeftFoot, LeftToeBase, RightFoot, RightToeBase) of a clip of the canonical joints. */
 export function footContacts(positions: Float32Array, H: number, fps: number, J = CANONICAL_JOINTS.length): Uint8Array {
+  return contactsAt(positions, J, FOOT_JOINT_INDEX, H, fps);
+}
+
+/**
+ * {@link footContacts} of the joints `joints` (LeftFoot, LeftToeBase, RightFoot, RightToeBase, in that order) of
+ * positions `[F, J, 3]`: the library calls it on `[F, 4, 3]` foot paths with joints 0..3.
+ */
+export function contactsAt(positions: Float32Array, J: number, joints: readonly number[], H: number, fps: number): Uint8Array {
   const F = positions.length / (J * 3);
   const out = new Uint8Array(F * 4);
-  FOOT_JOINT_NAMES.forEach((name, k) => {
-    const j = CANONICAL_JOINTS.indexOf(name);
-    const ys = new Float32Array(F);
+  const ys = new Float32Array(F), scratch = new Float32Array(F);
+  for (let k = 0; k < 4; k++) {
+    const j = joints[k];
     for (let f = 0; f < F; f++) ys[f] = positions[(f * J + j) * 3 + 1];
-    const floor = percentile(ys, FLOOR_PERCENTILE);
+    scratch.set(ys);
+    const floor = F ? selectRank(scratch, FLOOR_PERCENTILE) : 0;
     for (let f = 0; f < F; f++) {
       const slow = speedAt(positions, J, F, j, f, fps, false) / H < CONTACT_SPEED;
       const low = ys[f] - floor < CONTACT_HEIGHT * H;
       out[f * 4 + k] = slow && low ? 1 : 0;
     }
-  });
+  }
   return out;
 }
 
@@ -126,16 +159,14 @@ export function smoothnessRatio(out: Float32Array, outH: number, src: Float32Arr
   return base > 0 ? meanAcceleration(out, outH, fps, J) / base : 0;
 }
 
-const FOOT_JOINT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
-
 /** Per frame, the y (cm) of the lowest of the four foot and toe joints: `[F]`. */
-function lowestFootY(positions: Float32Array, J: number): Float64Array {
+function lowestFootY(positions: Float32Array, J: number, joints: readonly number[] = FOOT_JOINT_INDEX): Float64Array {
   const F = positions.length / (J * 3);
   const out = new Float64Array(F);
+  const [a, b, c, d] = joints;
   for (let f = 0; f < F; f++) {
-    let m = Infinity;
-    for (const j of FOOT_JOINT_INDEX) m = Math.min(m, positions[(f * J + j) * 3 + 1]);
-    out[f] = m;
+    const o = f * J * 3 + 1;
+    out[f] = Math.min(positions[o + a * 3], positions[o + b * 3], positions[o + c * 3], positions[o + d * 3]);
   }
   return out;
 }
@@ -146,10 +177,13 @@ function lowestFootY(positions: Float32Array, J: number): Float64Array {
  * @param positions world positions `[F, 22, 3]`, cm
  */
 export function floorHeight(positions: Float32Array, J = CANONICAL_JOINTS.length): number {
-  const low = lowestFootY(positions, J);
-  if (!low.length) return 0;
-  const s = Float64Array.from(low).sort();
-  return s[Math.min(s.length - 1, Math.max(0, Math.floor(FLOOR_PERCENTILE * (s.length - 1))))];
+  return floorAt(positions, J, FOOT_JOINT_INDEX);
+}
+
+/** {@link floorHeight} of the four foot joints `joints` of positions `[F, J, 3]` (see {@link contactsAt}). */
+export function floorAt(positions: Float32Array, J: number, joints: readonly number[]): number {
+  const low = lowestFootY(positions, J, joints);
+  return low.length ? selectRank(low, FLOOR_PERCENTILE) : 0;
 }
 
 /**

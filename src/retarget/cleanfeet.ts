@@ -28,12 +28,12 @@
  * targets equal its pose is left bit for bit as it was.
  */
 import { solveTwoBone, twoBoneLeg } from '../math/ik.js';
-import { motionPositions } from '../math/fk.js';
+import { jointPositions } from '../math/fk.js';
 import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion } from '../skeleton/types.js';
 import { FOOT_JOINT_NAMES } from '../contract.js';
-import { floorHeight, footContacts } from '../metrics/index.js';
+import { contactsAt, floorAt } from '../metrics/index.js';
 
 /** |(x, y[, z[, w]])| without Math.hypot (slow in V8 hot loops). */
 const len = (x: number, y: number, z = 0, w = 0): number => Math.sqrt(x * x + y * y + z * z + w * w);
@@ -52,6 +52,10 @@ export interface SourceFootContacts {
   hipHeight: number;
 }
 
+/** Canonical indices of the contact columns' joints, and the columns of a `[F, 4, 3]` feet array. */
+const FOOT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+const FEET_COLUMNS = [0, 1, 2, 3];
+
 /**
  * The source's foot contacts (the foot-skate metric's rule: speed below 0.3 heights/s and within 0.06 heights
  * of the clip's floor), foot positions, floor and hip height, for {@link cleanFeet}.
@@ -59,15 +63,22 @@ export interface SourceFootContacts {
  * @param contacts its `[F, 4]` contacts when already computed
  */
 export function sourceFootContacts(source: Motion, positions?: Float32Array, contacts?: Uint8Array): SourceFootContacts {
-  const p = positions ?? motionPositions(source);
   const J = source.skeleton.parents.length, F = source.frameCount;
-  const c = contacts ?? footContacts(p, height(source.skeleton), source.fps, J);
-  const feet = new Float32Array(F * 12);
-  FOOT_JOINT_NAMES.forEach((name, k) => {
-    const j = CANONICAL_JOINTS.indexOf(name);
-    for (let f = 0; f < F; f++) for (let i = 0; i < 3; i++) feet[(f * 4 + k) * 3 + i] = p[(f * J + j) * 3 + i];
-  });
-  return { frameCount: F, fps: source.fps, contacts: c, feet, floor: floorHeight(p, J), hipHeight: hipHeight(source.skeleton) };
+  // [F, 4, 3]: from the given positions, or by FK of the legs alone (a quarter of the joints).
+  let feet: Float32Array;
+  if (positions) {
+    feet = new Float32Array(F * 12);
+    for (let f = 0; f < F; f++) {
+      for (let k = 0; k < 4; k++) {
+        const o = (f * 4 + k) * 3, i = (f * J + FOOT_INDEX[k]) * 3;
+        feet[o] = positions[i]; feet[o + 1] = positions[i + 1]; feet[o + 2] = positions[i + 2];
+      }
+    }
+  } else {
+    feet = jointPositions(source, FOOT_INDEX);
+  }
+  const c = contacts ?? contactsAt(feet, 4, FEET_COLUMNS, height(source.skeleton), source.fps);
+  return { frameCount: F, fps: source.fps, contacts: c, feet, floor: floorAt(feet, 4, FEET_COLUMNS), hipHeight: hipHeight(source.skeleton) };
 }
 
 /** Options of {@link cleanFeet}. */
@@ -128,7 +139,7 @@ function boxBlur(x: Float64Array, r: number): Float64Array {
  * Zero stays zero away from any non-zero value.
  */
 export function envelope(x: Float64Array, r: number): Float64Array {
-  if (r < 1 || !x.some((v) => v > 0)) return Float64Array.from(x);
+  if (r < 1 || !x.some((v) => v > 0)) return x.slice();
   const a = Math.floor(r / 2), b = r - a;
   const m = maxFilter(x, r);
   return boxBlur(a > 0 ? boxBlur(m, a) : m, b);
@@ -318,13 +329,14 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
   // 3. The hips' drop: enough for both legs to reach within `reach` of their length.
   const need = new Float64Array(F);
   for (const g of legs) {
-    const R = o.reach * g.legLen, cap = 0.5 * g.legLen;
+    const { target, U, A, legLen } = g;
+    const R = o.reach * legLen, cap = 0.5 * legLen;
     for (let f = 0; f < F; f++) {
       const i = f * 3;
-      const dx = g.target[i] - g.U[i], dy = g.target[i + 1] - g.U[i + 1], dz = g.target[i + 2] - g.U[i + 2];
+      const dx = target[i] - U[i], dy = target[i + 1] - U[i + 1], dz = target[i + 2] - U[i + 2];
       // Never less than the leg's own extension in the pose: the hips come down for what the clean-up asks.
-      const own = len(g.A[i] - g.U[i], g.A[i + 1] - g.U[i + 1], g.A[i + 2] - g.U[i + 2]);
-      const Rf = Math.max(R, Math.min(own, g.legLen));
+      const own = len(A[i] - U[i], A[i + 1] - U[i + 1], A[i + 2] - U[i + 2]);
+      const Rf = Math.max(R, Math.min(own, legLen));
       if (dx * dx + dy * dy + dz * dz <= Rf * Rf) continue;
       const h = -dy - Math.sqrt(Math.max(0, Rf * Rf - dx * dx - dz * dz));
       need[f] = Math.max(need[f], Math.min(cap, Math.max(0, h)));
@@ -333,9 +345,9 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
   const drop = envelope(need, smooth);
 
   // 4. IK, frame by frame.
-  const outRot = Float32Array.from(rot), outRoot = Float32Array.from(root.subarray(0, F * 3));
+  const outRot = new Float32Array(rot), outRoot = new Float32Array(root.subarray(0, F * 3)); // copies (not .from: slow in V8)
   const leg = twoBoneLeg();
-  const gf = new Float64Array(4), q = new Float64Array(4), v = new Float64Array(3), t = new Float64Array(3);
+  const gf = new Float64Array(4), v = new Float64Array(3), t = new Float64Array(3);
   for (let f = 0; f < F; f++) {
     const h = drop[f], i = f * 3, r = f * J * 4;
     outRoot[i + 1] = root[i + 1] - h;
@@ -367,12 +379,9 @@ export function cleanFeet(motion: Motion, contacts: SourceFootContacts, options:
         turnTowards(gf, t[0], t[1], t[2], t[0] * s, wy, t[2] * s);
       }
       // Locals: thigh under the (unchanged) hips, shin under the thigh, foot under the shin.
-      mulInto(q, 0, rot, r, leg.thigh, 0, true);
-      outRot.set(q, r + L.up * 4);
-      mulInto(q, 0, leg.thigh, 0, leg.shin, 0, true);
-      outRot.set(q, r + L.knee * 4);
-      mulInto(q, 0, leg.shin, 0, gf, 0, true);
-      outRot.set(q, r + L.foot * 4);
+      mulInto(outRot, r + L.up * 4, rot, r, leg.thigh, 0, true);
+      mulInto(outRot, r + L.knee * 4, leg.thigh, 0, leg.shin, 0, true);
+      mulInto(outRot, r + L.foot * 4, leg.shin, 0, gf, 0, true);
     }
   }
   return { ...motion, rotations: outRot, rootPositions: outRoot };

@@ -21,7 +21,7 @@
  *   the "Character target" section of --out, leaving the rest of the file as it is. `--clean-only` likewise runs
  *   the foot clean-up and 1-thread inference at --sizes and replaces the "Foot clean-up" section.
  * Every (stage, size, threads) runs in its own Node process (`--worker`), so its peak RSS is its own; the times
- * are medians of --runs runs after one warm-up run. Then tools/bench/bench_native.py runs native onnxruntime on the
+ * are medians of --runs runs after warm-up calls that pass WARM_FRAMES frames (at least one call). Then tools/bench/bench_native.py runs native onnxruntime on the
  * same model and the same normalised input (checked against the WASM output), counts the model's FLOPs per frame
  * and measures a float32 matrix multiply, so the table shows how close the WASM path is to what the machine can
  * do. --out writes the markdown (docs/PERFORMANCE.md) with the machine and the command.
@@ -49,9 +49,13 @@ const TSX = join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs');
 
 type Stage = 'parse' | 'canonicalise' | 'fk' | 'infer' | 'clean' | 'export' | 'e2e' | 'character';
 const SAMPLE = join(REPO, 'public', 'samples', 'cmu_01_01_jumps.bvh');
+/** Frames the warm-up calls of a timed stage process before its timed runs (see `time` in the worker). */
+const WARM_FRAMES = 300_000;
 
 interface WorkerResult {
   stage: Stage; frames: number; threads: number; ms: number[];
+  /** The first call in the process (before any warm-up) and the number of warm-up calls. */
+  coldMs?: number; warmupRuns?: number;
   /** The session runs alone (infer only). */
   sessionMs?: number[];
   sessionCreateMs?: number;
@@ -75,15 +79,22 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
   if (stage === 'character') return characterWorker(characterFile!, runs, modelDir, window);
   const { text } = generateClip(frames);
   const ms: number[] = [];
+  let coldMs: number | undefined;
+  // Warm-up calls until WARM_FRAMES frames went through (at least one): V8 tiers a function up only after many
+  // calls (the clean-up's per-call time settles after about 30 calls at 1,000 frames), and the medians are of
+  // the settled state, as for every stage; the first call of the process is kept as `coldMs`.
+  const warm = Math.max(1, Math.ceil(WARM_FRAMES / frames));
   const time = async (fn: () => unknown | Promise<unknown>) => {
-    for (let r = -1; r < runs; r++) {
+    for (let r = -warm; r < runs; r++) {
       const t0 = performance.now();
       await fn();
-      if (r >= 0) ms.push(performance.now() - t0);
+      const dt = performance.now() - t0;
+      if (r === -warm) coldMs = dt;
+      if (r >= 0) ms.push(dt);
     }
   };
   const result = (extra: Partial<WorkerResult> = {}): WorkerResult => ({
-    stage, frames, threads, ms, rssBeforeMB: 0, peakRssMB: process.resourceUsage().maxRSS / 1024, heapMB: MB(process.memoryUsage().heapUsed), ...extra,
+    stage, frames, threads, ms, coldMs, warmupRuns: warm, rssBeforeMB: 0, peakRssMB: process.resourceUsage().maxRSS / 1024, heapMB: MB(process.memoryUsage().heapUsed), ...extra,
   });
   let rssBefore = 0;
   const mark = () => { rssBefore = MB(process.memoryUsage().rss); };
@@ -220,11 +231,11 @@ function cleanSection(rows: Row[]): string {
   const L = ['## Foot clean-up', ''];
   const inf1 = rows.filter((r) => r.stage.startsWith('inference') && r.threads === 1);
   const clean = rows.filter((r) => r.stage.startsWith('foot clean-up'));
-  L.push('`sourceFootContacts` + `cleanFeet` (the CLI\'s `--clean-feet`, the page\'s *Clean feet*) of the copy onto the `child` preset, against the network\'s retarget of the same generated clip onto the same target (inference, WASM, 1 thread), each in its own process, medians. Target: the clean-up costs at most 10 % of the network.', '');
-  L.push('| frames | clean-up ms | inference ms | clean-up / inference |', '|---:|---:|---:|---:|');
+  L.push('`sourceFootContacts` + `cleanFeet` (the CLI\'s `--clean-feet`, the page\'s *Clean feet*) of the copy onto the `child` preset, against the network\'s retarget of the same generated clip onto the same target (`retargeter.retarget`, WASM, 1 thread, session made beforehand), each in its own process. Medians of the timed runs after warm-up calls that pass ' + WARM_FRAMES.toLocaleString('en') + ' frames (at least one), the same count for both; *first call* is the first call of the process (JavaScript not yet optimised by V8, WASM compiled). Target: the clean-up costs at most 10 % of the network (medians).', '');
+  L.push('| frames | warm-up + timed runs | clean-up ms | inference ms | clean-up / inference | first call: clean-up ms | first call: inference ms |', '|---:|---:|---:|---:|---:|---:|---:|');
   for (const c of clean) {
     const n = inf1.find((r) => r.frames === c.frames);
-    L.push(`| ${c.frames.toLocaleString('en')} | ${f1(c.msMedian)} | ${f1(n?.msMedian)} | ${n ? ((100 * c.msMedian) / n.msMedian).toFixed(1) + ' %' : '-'} |`);
+    L.push(`| ${c.frames.toLocaleString('en')} | ${c.warmupRuns ?? 1} + ${c.runs} | ${f1(c.msMedian)} | ${f1(n?.msMedian)} | ${n ? ((100 * c.msMedian) / n.msMedian).toFixed(1) + ' %' : '-'} | ${f1(c.coldMs)} | ${f1(n?.coldMs)} |`);
   }
   L.push('', `Load average ${os.loadavg().map((x) => x.toFixed(2)).join(' ')} when it ended (the 2 cores are shared; both columns ran under the same load). Only this section: \`npm run bench -- --clean-only --out docs/PERFORMANCE.md\`.`, '');
   return L.join('\n');
@@ -238,7 +249,7 @@ function characterPath(given: unknown): string | null {
 
 // ------------------------------------------------------------------------------------------------ driver
 
-interface Row { stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number; sessionMsMedian?: number; sessionFps?: number; runs: number }
+interface Row { stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number; sessionMsMedian?: number; sessionFps?: number; runs: number; coldMs?: number; warmupRuns?: number }
 
 function runWorker(args: string[], timeoutMs: number): WorkerResult {
   const r = spawnSync(process.execPath, ['--expose-gc', TSX, SELF, '--worker', ...args], {
@@ -330,7 +341,7 @@ async function main(argv: string[]): Promise<number> {
       for (const stage of ['infer', 'clean'] as const) {
         const w = runWorker([stage, '--frames', String(frames), '--thread-count', '1', '--runs', String(r), '--model', modelDir, '--window', String(window)], 600_000);
         const msMedian = median(w.ms);
-        rows.push({ stage: stage === 'infer' ? 'inference (WASM, 1 thread)' : 'foot clean-up (cleanFeet)', frames, threads: 1, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r });
+        rows.push({ stage: stage === 'infer' ? 'inference (WASM, 1 thread)' : 'foot clean-up (cleanFeet)', frames, threads: 1, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r, coldMs: w.coldMs, warmupRuns: w.warmupRuns });
         process.stderr.write(`  ${rows[rows.length - 1].stage.padEnd(28)} ${String(frames).padStart(7)} frames: ${f1(msMedian).padStart(8)} ms\n`);
       }
     }
@@ -363,7 +374,7 @@ async function main(argv: string[]): Promise<number> {
         const msMedian = median(w.ms);
         const row: Row = {
           stage: stage === 'infer' ? `inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})` : stage === 'e2e' ? 'end to end (1 thread)' : stage === 'fk' ? 'FK' : stage === 'clean' ? 'foot clean-up (cleanFeet)' : stage === 'export' ? 'export (BVH text)' : stage,
-          frames, threads, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r,
+          frames, threads, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r, coldMs: w.coldMs, warmupRuns: w.warmupRuns,
         };
         if (w.sessionMs) { row.sessionMsMedian = median(w.sessionMs); row.sessionFps = (frames * 1000) / row.sessionMsMedian; }
         rows.push(row);
@@ -418,7 +429,7 @@ function markdown(rep: {
   L.push(`| load average at start | ${m.loadAverageAtStart} |`);
   L.push(`| model | ${rep.model.dir} (${rep.model.name}${rep.model.width ? `, width ${rep.model.width}` : ''}) |`, '');
   L.push('## Stages', '');
-  L.push(`Generated clip: 22-joint rig, 69 channels, 30 fps (tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = features, windowed onnxruntime-web, decoding; foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after a warm-up run; every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with 40 frames of context per side.`, '');
+  L.push(`Generated clip: 22-joint rig, 69 channels, 30 fps (tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = features, windowed onnxruntime-web, decoding; foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after warm-up calls that pass ${WARM_FRAMES.toLocaleString('en')} frames (at least one; V8 optimises JavaScript only after many calls); every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with 40 frames of context per side.`, '');
   L.push('| stage | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---:|---:|---:|---:|---:|');
   for (const r of rep.rows) L.push(`| ${r.stage} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
   L.push('');
