@@ -25,7 +25,8 @@ export OMP_WAIT_POLICY=PASSIVE
 SCRATCH=$(mktemp -d "${TMPDIR:-/tmp}/heldout.XXXXXX")
 trap 'rm -rf "$SCRATCH"' EXIT
 echo "== export $CKPT -> $SCRATCH/models/candidate" >&2
-"$PY" -m training export --checkpoint "$CKPT" --name candidate --out "$SCRATCH/models" > "$SCRATCH/export.log" 2>&1 \
+"$PY" -m training export --checkpoint "$CKPT" --name candidate --out "$SCRATCH/models" --sources "$DATA/SOURCES.json" \
+  > "$SCRATCH/export.log" 2>&1 \
   || { tail -5 "$SCRATCH/export.log" >&2; exit 1; }
 echo "== held-out clips of $CONFIG" >&2
 # The selection of docs/results/evalset-default.json (the reports shipped so far): one file per held-out pattern,
@@ -37,3 +38,6 @@ mkdir -p "$(dirname "$REPORT")"
 npm run -s evaluate -- --sources "$SCRATCH/evalset" --methods tdcn,copy --targets presets --max-frames 600 \
   --model "$SCRATCH/models/candidate" --out "$REPORT" > "$SCRATCH/table.md"
 cat "$SCRATCH/table.md"
+# A model the library refuses is left out of the report with a reason: that is a failed measurement here.
+"$PY" -c 'import json, sys; r = json.load(open(sys.argv[1])); err = (r.get("model") or {}).get("error")
+sys.exit(f"heldout-eval: the network was not evaluated: {err}" if err or "tdcn" not in r.get("methods", {}) else 0)' "$REPORT"

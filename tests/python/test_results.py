@@ -50,3 +50,22 @@ def test_main_writes_the_budget_section_and_rejects_a_bad_spec(tmp_path):
     assert "## Default and A3 at each training budget" in text and "| 3000 | A3 (no height loss) |" in text
     with pytest.raises(SystemExit, match="STEPS=DEFAULT_JSON,A3_JSON"):
         results.main(["--default", str(model), "--default-json", str(d), "--budget", "3000", "--out", str(out)])
+
+
+def test_main_writes_the_ablation_section_from_the_rule_markdown(tmp_path):
+    d = tmp_path / "d.json"
+    d.write_text(json.dumps(_ev(12.4, 0.0111, 0.006)))
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "model.json").write_text(json.dumps({"name": "m", "training": {"steps": 2000, "config": {"model": {"width": 128}}}}))
+    abl = tmp_path / "ablations.md"
+    abl.write_text("| criterion | default-2000 | root_height-2000 |\n|---|---|---|\n| criteria met | 3 of 6 | 2 of 6 |\n")
+    out = tmp_path / "RESULTS.md"
+    rc = results.main(["--default", str(model), "--default-json", str(d), "--ablations", str(abl),
+                       "--ablation-note", "Root in H: worse on 4 criteria.", "--out", str(out), "--json-dir", str(tmp_path / "j")])
+    assert rc == 0
+    text = out.read_text()
+    i = text.index("## Ablations of the issue-11 switches")
+    assert "| criteria met | 3 of 6 | 2 of 6 |" in text[i:] and "Root in H: worse on 4 criteria." in text[i:]
+    rc = results.main(["--default", str(model), "--default-json", str(d), "--out", str(out), "--json-dir", str(tmp_path / "j")])
+    assert rc == 0 and "## Ablations" not in out.read_text()
