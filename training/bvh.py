@@ -1,10 +1,11 @@
-"""An independent numpy BVH reader and forward kinematics.
+"""An independent numpy BVH reader: BVH text -> hierarchy, raw channel values, and each joint's local rotations
+and translations per frame (``local_transforms``). Forward kinematics is training/geometry/fk.py's.
 
 This module does not share code with the TypeScript reader on purpose: `prepare` uses it to check the
-TypeScript canonicaliser against the file itself.
+canonical clip file the TypeScript canonicaliser writes against the BVH file itself (docs/ARCHITECTURE.md,
+"The canonical clip file").
 
-Conventions (docs/ARCHITECTURE.md):
-- quaternions (w, x, y, z), Hamilton product, active rotations of column vectors;
+Conventions (docs/ARCHITECTURE.md; quaternions as training/geometry/quaternion.py):
 - a joint's rotation is the product of its rotation channels in file order: `Zrotation Yrotation
   Xrotation` means R = Rz * Ry * Rx; angles in degrees; any order and any subset of the channels;
 - a joint's translation from its parent (the root's: its world position) is its OFFSET; position channels
@@ -14,8 +15,7 @@ Conventions (docs/ARCHITECTURE.md):
   closer to zero than to the OFFSET (squared distance over the channelled components); a zero OFFSET is a tie
   and reads as absolute. (LAFAN1's root OFFSET is its first frame's position: absolute; the FreeMoCap/Rigify
   test3.bvh root writes channels about zero next to a 0.718 m OFFSET: relative.)
-- frame lines after the `Frames:` count are ignored (with a warning in `Bvh.warnings`), as the TypeScript reader;
-- `global_j = global_parent * local_j`, `pos_j = pos_parent + rotate(global_parent, translation_j)`.
+- frame lines after the `Frames:` count are ignored (with a warning in `Bvh.warnings`), as the TypeScript reader.
 
 Lengths are multiplied by `scale` while reading (e.g. 100 for metres -> cm), so everything after reading is in
 the caller's units.
@@ -29,23 +29,16 @@ from pathlib import Path
 
 import numpy as np
 
+from .geometry.quaternion import qfrom_euler_np
+
 __all__ = [
     "BvhError",
     "Bvh",
     "parse_bvh",
     "read_bvh",
-    "euler_to_quat",
     "local_transforms",
     "position_channels_relative",
-    "forward_kinematics",
-    "world_positions",
     "descendants",
-    "qmul",
-    "qrot",
-    "qconj",
-    "qnormalize",
-    "qslerp",
-    "quat_fk",
     "UNIT_SCALES",
 ]
 
@@ -292,85 +285,6 @@ def read_bvh(path: str | Path, scale: float = 1.0) -> Bvh:
     return parse_bvh(text, scale=scale, file_name=p.name)
 
 
-# ---------------------------------------------------------------------------------------------------------
-# numpy quaternions, (w, x, y, z), Hamilton product, broadcasting over leading axes
-
-
-def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = np.moveaxis(np.asarray(a), -1, 0)
-    bw, bx, by, bz = np.moveaxis(np.asarray(b), -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
-def qconj(q: np.ndarray) -> np.ndarray:
-    q = np.asarray(q)
-    return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
-
-
-def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v [..., 3] by unit quaternions q [..., 4] (v' = q v q*)."""
-    q = np.asarray(q)
-    v = np.asarray(v)
-    w = q[..., :1]
-    u = q[..., 1:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
-def qnormalize(q: np.ndarray) -> np.ndarray:
-    q = np.asarray(q, dtype=np.float64)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    out = np.where(n > 0, q / np.where(n > 0, n, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
-    return out
-
-
-def qslerp(a: np.ndarray, b: np.ndarray, t: np.ndarray | float) -> np.ndarray:
-    """Shortest-path slerp (as src/math/quat.ts qslerpAt: linear + normalise when the dot exceeds 0.9995)."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    t = np.asarray(t, dtype=np.float64)
-    d = np.sum(a * b, axis=-1, keepdims=True)
-    b = np.where(d < 0, -b, b)
-    d = np.abs(d)
-    if t.ndim < a.ndim:
-        t = t.reshape(t.shape + (1,) * (a.ndim - t.ndim))
-    th = np.arccos(np.clip(d, -1.0, 1.0))
-    sn = np.sin(th)
-    lin = d > 0.9995
-    safe = np.where(lin, 1.0, sn)
-    s0 = np.where(lin, 1.0 - t, np.sin((1.0 - t) * th) / safe)
-    s1 = np.where(lin, t, np.sin(t * th) / safe)
-    q = s0 * a + s1 * b
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    return q / np.where(n > 0, n, 1.0)
-
-
-_AXES = np.eye(3)
-
-
-def euler_to_quat(order: str, angles_deg: np.ndarray) -> np.ndarray:
-    """Quaternions of Euler angles [..., len(order)] in degrees; 'ZYX' means R = Rz(a0) Ry(a1) Rx(a2)."""
-    angles = np.asarray(angles_deg, dtype=np.float64)
-    q = np.zeros(angles.shape[:-1] + (4,))
-    q[..., 0] = 1.0
-    for k, axis in enumerate(order.upper()):
-        ax = "XYZ".index(axis)
-        half = np.deg2rad(angles[..., k]) / 2.0
-        r = np.zeros(angles.shape[:-1] + (4,))
-        r[..., 0] = np.cos(half)
-        r[..., 1 + ax] = np.sin(half)
-        q = qmul(q, r)
-    return q
-
-
 def position_channels_relative(bvh: Bvh, j: int, mode: str = "auto") -> bool:
     """Whether joint j's position channels are added to its OFFSET (see the module doc)."""
     if mode not in ("auto", "absolute", "relative"):
@@ -415,43 +329,8 @@ def local_transforms(bvh: Bvh, position_channels: str = "auto") -> tuple[np.ndar
                 order += c[0]
                 cols.append(s + k)
         if order:
-            rots[:, j] = euler_to_quat(order, bvh.motion[:, cols])
+            rots[:, j] = qfrom_euler_np(order, bvh.motion[:, cols])
     return rots, trans
-
-
-def quat_fk(parents, rotations: np.ndarray, translations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Quaternion FK. rotations [F, J, 4] local (root global), translations [F, J, 3] (root: world position).
-
-    Returns world positions [F, J, 3] and global rotations [F, J, 4] (float64).
-    """
-    parents = [int(p) for p in parents]
-    rotations = np.asarray(rotations, dtype=np.float64)
-    translations = np.asarray(translations, dtype=np.float64)
-    F, J = rotations.shape[:2]
-    if translations.ndim == 2:
-        translations = np.broadcast_to(translations, (F, J, 3))
-    glob = np.zeros((F, J, 4))
-    pos = np.zeros((F, J, 3))
-    for j, p in enumerate(parents):
-        if p < 0:
-            glob[:, j] = rotations[:, j]
-            pos[:, j] = translations[:, j]
-        else:
-            if p >= j:
-                raise ValueError("parents must precede their children")
-            glob[:, j] = qmul(glob[:, p], rotations[:, j])
-            pos[:, j] = pos[:, p] + qrot(glob[:, p], translations[:, j])
-    return pos, glob
-
-
-def forward_kinematics(bvh: Bvh, position_channels: str = "auto") -> tuple[np.ndarray, np.ndarray]:
-    """World positions [F, J, 3] and global rotations [F, J, 4] of every file joint."""
-    rots, trans = local_transforms(bvh, position_channels)
-    return quat_fk(bvh.parents, rots, trans)
-
-
-def world_positions(bvh: Bvh, position_channels: str = "auto") -> np.ndarray:
-    return forward_kinematics(bvh, position_channels)[0]
 
 
 def descendants(parents, j: int, include_self: bool = True) -> set[int]:

@@ -43,7 +43,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from .skeleton import JOINTS
+from .contract import JOINTS, PARENTS
+from .geometry.fk import forward_kinematics_np
+from .geometry.height import height_np
+from .geometry.quaternion import qmul_np, qnormalize_np, standardize_quaternion_np
+from .metrics import floor_height, foot_contacts
+from .resample import resample_clip
 
 __all__ = [
     "PROPORTION_GROUPS",
@@ -54,9 +59,7 @@ __all__ = [
     "split_clips",
     "proportion_change",
     "MotionDataset",
-    "make_synthetic_skeleton",
-    "make_synthetic_clip",
-    "write_synthetic_dataset",
+    "clip_contacts",
 ]
 
 # Bone groups whose lengths change together (the offset of each named joint from its parent is scaled).
@@ -120,14 +123,13 @@ class Clip:
         return int(self.rotations.shape[0])
 
 
-def clip_contacts(rotations: np.ndarray, root: np.ndarray, offsets: np.ndarray, fps: float):
-    """The evaluation's foot contacts ``[F, 4]`` bool and floor (cm) of a clip: FK, ``metrics.foot_contacts``
-    with H of the clip's skeleton, and ``metrics.floor_height`` (the source floor of the contact metrics)."""
-    from . import metrics as M
-
-    pos = M.fk(rotations, root, offsets)  # [F, J, 3] float64
-    contacts = M.foot_contacts(pos, fps, M.height(offsets))
-    return np.asarray(contacts, bool), M.floor_height(pos)
+def clip_contacts(rotations: np.ndarray, root: np.ndarray, offsets: np.ndarray, fps: float) -> tuple[np.ndarray, float]:
+    """The evaluation's foot contacts and floor of a clip: rotations ``(F, 22, 4)``, root ``(F, 3)`` cm, offsets
+    ``(22, 3)`` cm -> (contacts ``(F, 4)`` bool, ``metrics.foot_contacts`` with H of the clip's skeleton; floor
+    cm, ``metrics.floor_height``, the source floor of the contact metrics). FK in float64."""
+    pos = forward_kinematics_np(PARENTS, offsets, rotations, root)[0]
+    contacts = foot_contacts(pos, fps, height_np(offsets))
+    return np.asarray(contacts, bool), floor_height(pos)
 
 
 @dataclass
@@ -145,33 +147,6 @@ class Segment:
 # --------------------------------------------------------------------------------------------------- loading
 
 
-def _resample(rot: np.ndarray, root: np.ndarray, fps_src: float, fps: float):
-    try:  # the project's resampler (training/resample.py), same as the TypeScript one
-        from .resample import resample_clip
-
-        r, t = resample_clip(rot, root, fps_src, fps)
-        return np.asarray(r, np.float32), np.asarray(t, np.float32)
-    except ImportError:  # pragma: no cover - fallback: plain slerp
-        F = rot.shape[0]
-        K = int(math.floor((F - 1) * fps / fps_src + 1e-9)) + 1
-        u = np.minimum(np.arange(K) * fps_src / fps, F - 1)
-        i0 = np.floor(u + 1e-9).astype(int)
-        i1 = np.minimum(i0 + 1, F - 1)
-        t = (u - i0)[:, None, None]
-        a, b = rot[i0].astype(np.float64), rot[i1].astype(np.float64)
-        b = np.where((a * b).sum(-1, keepdims=True) < 0, -b, b)
-        d = np.clip((a * b).sum(-1, keepdims=True), -1, 1)
-        th = np.arccos(d)
-        s = np.sin(th)
-        small = s < 1e-6
-        w0 = np.where(small, 1 - t, np.sin((1 - t) * th) / np.where(small, 1, s))
-        w1 = np.where(small, t, np.sin(t * th) / np.where(small, 1, s))
-        q = w0 * a + w1 * b
-        q /= np.linalg.norm(q, axis=-1, keepdims=True)
-        rt = root[i0] + (root[i1] - root[i0]) * (u - i0)[:, None]
-        return q.astype(np.float32), rt.astype(np.float32)
-
-
 def load_clips(data_dir: str, fps: float | None = 30.0) -> list[Clip]:
     """All ``*.npz`` in ``data_dir`` (sorted by name), resampled to ``fps`` (None: keep), w >= 0."""
     paths = sorted(glob.glob(os.path.join(data_dir, "*.npz")))
@@ -186,10 +161,9 @@ def load_clips(data_dir: str, fps: float | None = 30.0) -> list[Clip]:
         if rot.ndim != 3 or rot.shape[1:] != (len(JOINTS), 4):
             raise ValueError(f"{p}: rotations must be [F, {len(JOINTS)}, 4], got {rot.shape}")
         if fps is not None and abs(clip_fps - fps) > 1e-3 * fps:
-            rot, root = _resample(rot, root, clip_fps, fps)
+            rot, root = (a.astype(np.float32) for a in resample_clip(rot, root, clip_fps, fps))
             clip_fps = float(fps)
-        rot = rot / np.linalg.norm(rot, axis=-1, keepdims=True).clip(1e-8)
-        rot = np.where(rot[..., :1] < 0, -rot, rot).astype(np.float32)
+        rot = standardize_quaternion_np(qnormalize_np(rot)).astype(np.float32)
         off[0] = 0.0
         clips.append(Clip(os.path.basename(p)[:-4], source, rot, root.astype(np.float32), off, clip_fps))
     return clips
@@ -276,20 +250,6 @@ def proportion_change(
 
 def _yaw_quat(a: float) -> np.ndarray:
     return np.array([math.cos(a / 2), 0.0, math.sin(a / 2), 0.0], np.float32)
-
-
-def _qmul_np(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ),
-        -1,
-    )
 
 
 class MotionDataset:
@@ -404,8 +364,7 @@ class MotionDataset:
             a = float(rng.uniform(-math.pi, math.pi))
             qy = _yaw_quat(a)
             rot = rot.copy()
-            rot[:, 0] = _qmul_np(qy[None], rot[:, 0])
-            rot[:, 0] = _pos_w(rot[:, 0])
+            rot[:, 0] = standardize_quaternion_np(qmul_np(qy[None], rot[:, 0]))
             c, s = math.cos(a), math.sin(a)
             d = root - origin
             root = np.stack((origin[0] + c * d[:, 0] + s * d[:, 2], root[:, 1], origin[2] - s * d[:, 0] + c * d[:, 2]), -1)
@@ -448,79 +407,9 @@ class MotionDataset:
         return batches
 
 
-def _pos_w(q: np.ndarray) -> np.ndarray:
-    return np.where(q[..., :1] < 0, -q, q)
-
-
 def _distinct(offsets_list) -> list[np.ndarray]:
     out: list[np.ndarray] = []
     for o in offsets_list:
         if not any(o.shape == u.shape and np.allclose(o, u, atol=1e-4) for u in out):
             out.append(np.asarray(o, np.float32).copy())
     return out
-
-
-# ------------------------------------------------------------------------------------------ synthetic data
-
-
-def make_synthetic_skeleton(scale: float = 1.0) -> np.ndarray:
-    """A plausible canonical T-pose skeleton ``[22, 3]`` cm (about 170 cm tall; H about 150 cm)."""
-    from .skeleton import BONE_DIRECTIONS
-
-    lengths = {
-        "Spine": 10, "Spine1": 11, "Spine2": 11, "Neck": 16, "Head": 10,
-        "LeftUpLeg": 9, "LeftLeg": 43, "LeftFoot": 41, "LeftToeBase": 14,
-        "RightUpLeg": 9, "RightLeg": 43, "RightFoot": 41, "RightToeBase": 14,
-        "LeftShoulder": 13, "LeftArm": 13, "LeftForeArm": 28, "LeftHand": 25,
-        "RightShoulder": 13, "RightArm": 13, "RightForeArm": 28, "RightHand": 25,
-    }  # fmt: skip
-    off = np.zeros((len(JOINTS), 3), np.float32)
-    for j, n in enumerate(JOINTS[1:], start=1):
-        off[j] = BONE_DIRECTIONS[j].numpy() * lengths[n]
-    return off * np.float32(scale)
-
-
-def make_synthetic_clip(frames: int = 300, seed: int = 0, offsets: np.ndarray | None = None, fps: float = 30.0):
-    """Random smooth motion: per-joint rotations from sums of slow sinusoids (about 0.4 rad), a slowly turning
-    root that walks forward with a small vertical bob. Returns ``(rotations [F,22,4], root [F,3], offsets)``."""
-    rng = np.random.default_rng(seed)
-    if offsets is None:
-        offsets = make_synthetic_skeleton(float(rng.uniform(0.85, 1.15)))
-    t = np.arange(frames) / fps
-    J = len(JOINTS)
-    aa = np.zeros((frames, J, 3))
-    for _ in range(3):
-        freq = rng.uniform(0.2, 1.5, size=(J, 3))
-        phase = rng.uniform(0, 2 * math.pi, size=(J, 3))
-        amp = rng.uniform(0.05, 0.25, size=(J, 3))
-        aa += amp * np.sin(2 * math.pi * freq * t[:, None, None] + phase)
-    yaw = 0.4 * np.sin(2 * math.pi * 0.05 * t + rng.uniform(0, 6.28)) + rng.uniform(-math.pi, math.pi)
-    aa[:, 0] *= 0.3
-    angle = np.linalg.norm(aa, axis=-1, keepdims=True)
-    axis = aa / np.maximum(angle, 1e-9)
-    q = np.concatenate((np.cos(angle / 2), np.sin(angle / 2) * axis), -1)
-    qy = np.stack((np.cos(yaw / 2), np.zeros_like(yaw), np.sin(yaw / 2), np.zeros_like(yaw)), -1)
-    q[:, 0] = _qmul_np(qy, q[:, 0])
-    q = _pos_w(q / np.linalg.norm(q, axis=-1, keepdims=True)).astype(np.float32)
-    speed = rng.uniform(30.0, 120.0)  # cm/s
-    step = np.stack((np.sin(yaw), np.zeros_like(yaw), np.cos(yaw)), -1) * speed / fps
-    root = np.cumsum(step, 0)
-    from .skeleton import hip_height
-
-    hh = float(hip_height(torch.from_numpy(offsets)))
-    root[:, 1] = hh + 2.0 * np.sin(2 * math.pi * 1.8 * t)
-    root[:, 0] += rng.uniform(-100, 100)
-    root[:, 2] += rng.uniform(-100, 100)
-    return q, root.astype(np.float32), np.asarray(offsets, np.float32)
-
-
-def write_synthetic_dataset(out_dir: str, sources=("synth_a.bvh", "synth_b.bvh"), frames: int = 300, seed: int = 0, fps: float = 30.0):
-    """Write synthetic prepared clips (one per source name) into ``out_dir``; returns the paths."""
-    os.makedirs(out_dir, exist_ok=True)
-    paths = []
-    for i, src in enumerate(sources):
-        rot, root, off = make_synthetic_clip(frames, seed + i, fps=fps)
-        p = os.path.join(out_dir, os.path.splitext(os.path.basename(src))[0] + ".npz")
-        np.savez(p, rotations=rot, root=root, offsets=off, fps=np.float32(fps), source=np.str_(src))
-        paths.append(p)
-    return paths

@@ -32,6 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics as M
+from .contract import PARENTS
+from .geometry.fk import forward_kinematics_np
+from .geometry.height import height_np, hip_height_np, root_scale_np
+from .geometry.quaternion import qnormalize_np, standardize_quaternion_np
 from .normalisation import clip_limits
 
 REPO = Path(__file__).resolve().parent.parent
@@ -135,21 +139,18 @@ def network_retarget(runner: _Runner, rotations, root, off_a, off_b, window: int
     feats = M.input_features(rotations, root, off_a, off_b, root_norm=runner.root_norm)
     y = runner.infer(feats, window)
     T = y.shape[0]
-    q = y[:, :88].reshape(T, 22, 4)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    q = q / np.maximum(n, 1e-8)
-    q = np.where(q[..., :1] < 0, -q, q)
-    r = y[:, 88:91] * M.root_scale(off_b, runner.root_norm) + M.origin_of(root)
+    q = standardize_quaternion_np(qnormalize_np(y[:, :88].reshape(T, 22, 4)))
+    r = y[:, 88:91] * root_scale_np(off_b, runner.root_norm) + M.origin_of(root)
     return q, r
 
 
 def evaluate_pair(runner, rot, root, off_a, off_b, fps: float, window: int = 2048) -> dict:
     """All per-pair metrics, network and copy."""
-    H_a, H_b = M.height(off_a), M.height(off_b)
-    pos_a = M.fk(rot, root, off_a)
+    H_a, H_b = height_np(off_a), height_np(off_b)
+    pos_a = forward_kinematics_np(PARENTS, off_a, rot, root)[0]
     contacts = M.foot_contacts(pos_a, fps, H_a)
     c_rot, c_root = M.copy_retarget(rot, root, off_a, off_b)
-    pos_ref = M.fk(c_rot, c_root, off_b)
+    pos_ref = forward_kinematics_np(PARENTS, off_b, c_rot, c_root)[0]
     res = {"frames": int(rot.shape[0]), "heightSource": H_a, "heightTarget": H_b,
            "sourceSkate": M.foot_skate(pos_a, contacts, fps, H_a)}
     # copy: its own cycle (copy back)
@@ -157,14 +158,14 @@ def evaluate_pair(runner, rot, root, off_a, off_b, fps: float, window: int = 204
     res["copy"] = {
         "mseShort": 0.0, "mseLong": 0.0,
         "footSkate": M.foot_skate(pos_ref, contacts, fps, H_b),
-        "cycle": M.cycle_error(M.fk(cc_rot, cc_root, off_a), pos_a, H_a),
+        "cycle": M.cycle_error(forward_kinematics_np(PARENTS, off_a, cc_rot, cc_root)[0], pos_a, H_a),
         "smoothness": M.smoothness(pos_ref, H_b, pos_a, H_a, fps),
     }
     if runner is not None:
         n_rot, n_root = network_retarget(runner, rot, root, off_a, off_b, window)
-        pos_n = M.fk(n_rot, n_root, off_b)
+        pos_n = forward_kinematics_np(PARENTS, off_b, n_rot, n_root)[0]
         b_rot, b_root = network_retarget(runner, n_rot, n_root, off_b, off_a, window)
-        pos_c = M.fk(b_rot, b_root, off_a)
+        pos_c = forward_kinematics_np(PARENTS, off_a, b_rot, b_root)[0]
         res["network"] = {
             "mseShort": M.mse_h_short(pos_n, pos_ref, H_b),
             "mseLong": M.mse_h(pos_n, pos_ref, H_b),
@@ -177,13 +178,13 @@ def evaluate_pair(runner, rot, root, off_a, off_b, fps: float, window: int = 204
 
 def evaluate_uniform(runner, rot, root, off_a, s: float, window: int = 2048) -> dict:
     e_rot, e_root, off_s = M.scaled_exact(rot, root, off_a, s)
-    pos_e = M.fk(e_rot, e_root, off_s)
-    H = M.height(off_s)
+    pos_e = forward_kinematics_np(PARENTS, off_s, e_rot, e_root)[0]
+    H = height_np(off_s)
     c_rot, c_root = M.copy_retarget(rot, root, off_a, off_s)
-    out = {"copy": M.uniform_scale_error(M.fk(c_rot, c_root, off_s), pos_e, H)}
+    out = {"copy": M.uniform_scale_error(forward_kinematics_np(PARENTS, off_s, c_rot, c_root)[0], pos_e, H)}
     if runner is not None:
         n_rot, n_root = network_retarget(runner, rot, root, off_a, off_s, window)
-        out["network"] = M.uniform_scale_error(M.fk(n_rot, n_root, off_s), pos_e, H)
+        out["network"] = M.uniform_scale_error(forward_kinematics_np(PARENTS, off_s, n_rot, n_root)[0], pos_e, H)
     return out
 
 
@@ -308,8 +309,8 @@ def run_evaluation(runner, data_dir: Path, config: dict, fps: float, window: int
         "contact": {"speedHeightsPerSecond": M.CONTACT_SPEED, "heightFraction": M.CONTACT_HEIGHT},
         "split": (config.get("data") or {}).get("split"),
         "sources": [{"name": s["name"], "motion": s["motion"], "frames": int(s["rotations"].shape[0])} for s in sources],
-        "targets": [{"name": t["name"], "skeleton": t["skeleton"], "height": M.height(t["offsets"]),
-                     "hipHeight": M.hip_height(t["offsets"])} for t in targets],
+        "targets": [{"name": t["name"], "skeleton": t["skeleton"], "height": height_np(t["offsets"]),
+                     "hipHeight": hip_height_np(t["offsets"])} for t in targets],
         "summary": summary, "pairs": pairs, "uniform": uniform,
         "seconds": round(time.time() - t0, 1),
     }

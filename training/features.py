@@ -28,8 +28,10 @@ from .normalisation import (  # noqa: F401  (re-exported: the normalisation rule
     floor_std,
     raw_std,
 )
-from .quaternion import qcanonical, qconj, qnormalize, qrot
-from .skeleton import NUM_JOINTS, forward_kinematics, height, hip_height
+from .contract import NUM_JOINTS, PARENTS
+from .geometry.fk import forward_kinematics
+from .geometry.height import root_scale
+from .geometry.quaternion import qconj, qnormalize, qrot, standardize_quaternion
 
 __all__ = [
     "INPUT_BLOCKS",
@@ -37,8 +39,6 @@ __all__ = [
     "NUM_INPUT",
     "NUM_OUTPUT",
     "SLICES",
-    "ROOT_NORMS",
-    "root_scale",
     "origin_of",
     "local_positions",
     "build_features",
@@ -75,21 +75,6 @@ SLICES = _slices(INPUT_BLOCKS)  # input channel ranges: p 0:66, q 66:154, r 154:
 OUT_SLICES = _slices(OUTPUT_BLOCKS)  # output channel ranges: q 0:88, r 88:91
 
 
-#: The root length scales ``model.root_norm`` may name.
-ROOT_NORMS = ("hip", "height")
-
-
-def root_scale(offsets: torch.Tensor, root_norm: str = "height") -> torch.Tensor:
-    """L(s), the length the root position r is measured in: ``offsets [..., J, 3]`` -> ``[...]`` cm.
-
-    ``"hip"``: the rest hip height (``skeleton.hip_height``); ``"height"``: H (``skeleton.height``)."""
-    if root_norm == "hip":
-        return hip_height(offsets)
-    if root_norm == "height":
-        return height(offsets)
-    raise ValueError(f"model.root_norm must be one of {ROOT_NORMS}, got {root_norm!r}")
-
-
 def origin_of(root: torch.Tensor) -> torch.Tensor:
     """The feature origin ``(x0, 0, z0)`` from a clip's root trajectory ``[..., T, 3]`` -> ``[..., 3]``."""
     o = root[..., 0, :].clone()
@@ -119,7 +104,7 @@ def features_from_positions(
     """
     B, T = rotations.shape[:2]
     p = local_positions(positions, rotations[..., 0, :]).reshape(B, T, 3 * J)
-    q = qcanonical(rotations).reshape(B, T, 4 * J)
+    q = standardize_quaternion(rotations).reshape(B, T, 4 * J)
     r = (root - origin[:, None, :]) / source_scale[:, None, None]
     s = offsets_target.reshape(B, 1, 3 * J).expand(B, T, 3 * J)
     return torch.cat((p, q, r, s), dim=-1)
@@ -137,12 +122,12 @@ def build_features(
 
     rotations ``[B, T, J, 4]`` local unit quaternions (root global), root ``[B, T, 3]`` cm,
     offsets_source ``[B, J, 3]`` cm, offsets_target ``[B, J, 3]`` cm (root rows are ignored for s: zeroed),
-    origin ``[B, 3]`` ``(x0, 0, z0)`` (default: the first frame of ``root``), root_norm (``ROOT_NORMS``)
+    origin ``[B, 3]`` ``(x0, 0, z0)`` (default: the first frame of ``root``), root_norm (``geometry.height.ROOT_NORMS``)
     -> ``[B, T, 223]``.
     """
     if origin is None:
         origin = origin_of(root)
-    positions, _ = forward_kinematics(rotations, offsets_source, root)
+    positions, _ = forward_kinematics(PARENTS, offsets_source, rotations, root)
     tgt = offsets_target.clone()
     tgt[..., 0, :] = 0.0
     return features_from_positions(positions, rotations, root, root_scale(offsets_source, root_norm), tgt, origin)
@@ -189,7 +174,7 @@ def decode_outputs(
     the source clip's ``(x0, 0, z0)``.
     """
     q_raw, r = split_outputs(y)
-    rot = qcanonical(qnormalize(q_raw))
+    rot = standardize_quaternion(qnormalize(q_raw))
     root = r * root_scale(offsets_target, root_norm)[:, None, None] + origin[:, None, :]
     return rot, root
 

@@ -1,6 +1,6 @@
 """The six loss terms of Eq. 6: ``L_c + 10 L_t + 10 L_h + 1 L_a + 0.1 L_r + 1 L_o``.
 
-Shapes: B batch, T frames, J = 22 joints. Positions in cm, heights ``H`` in cm (``skeleton.height``).
+Shapes: B batch, T frames, J = 22 joints. Positions in cm, heights ``H`` in cm (``geometry.height.height``).
 Decisions where the paper leaves units open:
 - motion distances (cycle, reconstruction) are mean squared errors on the p, q (sign-aligned) and r features,
   per channel divided by the input normalisation std (training; ``loss.distance = "normalised"``) or with p
@@ -10,7 +10,7 @@ Decisions where the paper leaves units open:
 - smooth-L1 uses ``beta`` (1.0 by default, the usual Huber threshold);
 - the twist hinge is in radians squared.
 - the root term of the height loss (Eq. 15-17) and the discriminator's root displacement are divided by the
-  root length scale L (``features.root_scale``: the hip height with ``model.root_norm = "hip"``, a project
+  root length scale L (``geometry.height.root_scale``: the hip height with ``model.root_norm = "hip"``, a project
   departure; H with ``"height"``, the paper); the joint displacements (Eq. 11-12) keep H.
 
 Contact losses (beyond the paper, issue 11; ``contact_losses``): from the source's foot contacts (the
@@ -31,9 +31,10 @@ import math
 import torch
 import torch.nn.functional as F
 
-from .features import local_positions, root_scale
-from .quaternion import qtwist_angle, qyaw, wrap_angle
-from .skeleton import FOOT_INDICES, TWIST_AXES, bone_lengths, height
+from .features import local_positions
+from .geometry.height import FOOT_INDICES, height, hip_height, root_scale
+from .geometry.quaternion import qtwist_angle, qyaw, wrap_angle
+from .skeleton import TWIST_AXES, bone_lengths
 
 __all__ = [
     "motion_distance",
@@ -51,6 +52,7 @@ __all__ = [
     "orientation_loss",
     "contact_losses",
     "CONTACT_TERMS",
+    "LOSS_TERMS",
     "DEFAULT_WEIGHTS",
 ]
 
@@ -259,6 +261,8 @@ def orientation_loss(root_rot_a: torch.Tensor, root_rot_b: torch.Tensor, beta: f
 
 #: The contact loss terms ``contact_losses`` returns (config ``loss.weights`` keys).
 CONTACT_TERMS = ("contact_velocity", "contact_height", "penetration")
+#: Every weighted term of the generator loss, in the order the trainer logs them (config ``loss.weights`` keys).
+LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation", *CONTACT_TERMS]
 
 
 def contact_losses(
@@ -277,8 +281,6 @@ def contact_losses(
     ``[B]`` the source clip's floor y (cm). The target floor is ``floor_a * k`` with
     ``k = hip_height(B) / hip_height(A)``; speeds are central differences (one-sided at the window ends).
     """
-    from .skeleton import hip_height
-
     feet = list(FOOT_INDICES)
     k = (hip_height(offsets_b) / hip_height(offsets_a))[:, None, None]  # [B, 1, 1]
     h_b = height(offsets_b)[:, None, None]

@@ -5,9 +5,10 @@ All functions take canonical clips: rotations ``[F, 22, 4]`` (local, root global
 ``[22, 3]`` cm (the root row is ignored), world positions ``[F, 22, 3]`` cm, Y up.
 
 Definitions
-- ``height(offsets)`` H(s): sum of the offset lengths of canonical.json's ``heightJoints``.
-- ``hip_height(offsets)``: rest pose (identity rotations) ``y(Hips) - min y(LeftFoot, LeftToeBase, RightFoot,
-  RightToeBase)``.
+- H(s) and the hip height are training/geometry/height.py's (``height_np``, ``hip_height_np``): the sum of the
+  offset lengths of canonical.json's ``heightJoints``, and the rest-pose (identity rotations) ``y(Hips) - min
+  y(LeftFoot, LeftToeBase, RightFoot, RightToeBase)``. World positions are training/geometry/fk.py's
+  ``forward_kinematics_np`` (float64).
 - ``copy_retarget``: the local rotations are copied; the root becomes ``(x0 + k (x - x0), k y, z0 + k (z - z0))``
   with ``k = hip_height(target) / hip_height(source)`` and ``(x0, z0)`` the first frame's horizontal root
   (src/retarget/copy.ts).
@@ -54,7 +55,9 @@ import math
 
 import numpy as np
 
-from .bvh import qconj, qrot, quat_fk
+from .geometry.fk import forward_kinematics_np
+from .geometry.height import FOOT_INDICES, hip_height_np, root_scale_np
+from .geometry.quaternion import qconj_np, qrot_np, standardize_quaternion_np
 
 # The protocol constants are the contract's (contract/protocol.json); the metrics re-export them.
 from .contract import (  # noqa: F401
@@ -72,45 +75,16 @@ from .contract import (  # noqa: F401
     UNIFORM_SCALES,
 )
 
-HEIGHT_INDICES = [JOINTS.index(n) for n in HEIGHT_JOINTS]
-FOOT_INDICES = [JOINTS.index(n) for n in FOOT_JOINTS]
 #: (hip, knee, ankle) per leg, left then right.
 LEG_CHAINS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "RightFoot"))
 
 __all__ = [
     "JOINTS", "PARENTS", "FOOT_JOINTS", "CONTACT_SPEED", "CONTACT_HEIGHT", "SHORT_WINDOW", "UNIFORM_SCALES",
-    "height", "hip_height", "root_scale", "rest_positions", "fk", "origin_of", "copy_retarget", "scaled_exact",
+    "origin_of", "copy_retarget", "scaled_exact",
     "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "FLOOR_PERCENTILE", "BELOW_FLOOR_TOLERANCE_CM",
     "floor_height", "target_floor", "contact_metrics", "knee_angles", "knee_pop", "rms_error", "uniform_scale_error", "cycle_error",
     "mean_acceleration", "smoothness", "input_features", "definitions",
 ]
-
-
-def height(offsets) -> float:
-    o = np.asarray(offsets, dtype=np.float64)
-    return float(np.linalg.norm(o[HEIGHT_INDICES], axis=-1).sum())
-
-
-def rest_positions(offsets) -> np.ndarray:
-    o = np.asarray(offsets, dtype=np.float64)
-    pos = np.zeros_like(o)
-    for j in range(1, len(PARENTS)):
-        pos[j] = pos[PARENTS[j]] + o[j]
-    return pos
-
-
-def hip_height(offsets) -> float:
-    pos = rest_positions(offsets)
-    return float(pos[0, 1] - pos[FOOT_INDICES, 1].min())
-
-
-def fk(rotations, root, offsets) -> np.ndarray:
-    """World positions ``[F, 22, 3]`` (float64)."""
-    rotations = np.asarray(rotations, dtype=np.float64)
-    F, J = rotations.shape[:2]
-    trans = np.broadcast_to(np.asarray(offsets, dtype=np.float64), (F, J, 3)).copy()
-    trans[:, 0] = np.asarray(root, dtype=np.float64)
-    return quat_fk(PARENTS, rotations, trans)[0]
 
 
 def origin_of(root) -> np.ndarray:
@@ -127,7 +101,7 @@ def _scale_root(root, k: float) -> np.ndarray:
 
 def copy_retarget(rotations, root, offsets_source, offsets_target):
     """The reference retarget: ``(rotations, root)`` on the target (see the module doc)."""
-    k = hip_height(offsets_target) / hip_height(offsets_source)
+    k = hip_height_np(offsets_target) / hip_height_np(offsets_source)
     if not (np.isfinite(k) and k > 0):
         raise ValueError("copy_retarget: a skeleton has no positive hip height")
     return np.array(rotations, dtype=np.float64, copy=True), _scale_root(root, k)
@@ -294,15 +268,6 @@ def smoothness(positions_out, H_out: float, positions_src, H_src: float, fps: fl
     return mean_acceleration(positions_out, fps, H_out) / src if src > 0 else float("nan")
 
 
-def root_scale(offsets, root_norm: str = "height") -> float:
-    """L(s) of the network's root channels (cm): ``hip_height`` for ``"hip"``, ``height`` for ``"height"``."""
-    if root_norm == "hip":
-        return hip_height(offsets)
-    if root_norm == "height":
-        return height(offsets)
-    raise ValueError(f"root_norm must be 'hip' or 'height', got {root_norm!r}")
-
-
 def input_features(rotations, root, offsets_source, offsets_target, origin=None, root_norm: str = "height") -> np.ndarray:
     """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``[F, 223]``; r is in
     ``root_scale(offsets_source, root_norm)``.
@@ -311,12 +276,12 @@ def input_features(rotations, root, offsets_source, offsets_target, origin=None,
     """
     q = np.asarray(rotations, dtype=np.float64)
     F = q.shape[0]
-    pos = fk(q, root, offsets_source)
+    pos = forward_kinematics_np(PARENTS, offsets_source, q, root)[0]
     g_root = q[:, 0]
-    p = qrot(qconj(g_root)[:, None, :], pos - pos[:, :1]).reshape(F, -1)
-    qq = np.where(q[..., :1] < 0, -q, q).reshape(F, -1)
+    p = qrot_np(qconj_np(g_root)[:, None, :], pos - pos[:, :1]).reshape(F, -1)
+    qq = standardize_quaternion_np(q).reshape(F, -1)
     o = origin_of(root) if origin is None else np.asarray(origin, dtype=np.float64)
-    r = (np.asarray(root, dtype=np.float64) - o) / root_scale(offsets_source, root_norm)
+    r = (np.asarray(root, dtype=np.float64) - o) / root_scale_np(offsets_source, root_norm)
     s = np.asarray(offsets_target, dtype=np.float64).copy()
     s[0] = 0.0
     s = np.broadcast_to(s.reshape(1, -1), (F, s.size))

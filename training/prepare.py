@@ -1,14 +1,20 @@
 """`python -m training prepare`: BVH files -> canonical clips at the model frame rate.
 
+The mapping of a rig onto the canonical skeleton has one implementation, the TypeScript library's. Its output
+is a data file, the canonical clip file (docs/ARCHITECTURE.md, "The canonical clip file": the boundary between
+the two languages); this command reads that file, checks it and turns it into the trainer's prepared clip.
 For each BVH file:
 1. the TypeScript canonicaliser (`src/cli/main.ts canonical`, the same code the library and the page use)
-   maps the rig onto the 22 canonical joints and writes the canonical clip at the file's own fps;
-2. this package's own numpy BVH reader and FK (training/bvh.py) check it: the canonical FK must reproduce the
-   file's world joint positions to 1e-3 cm for every mapped joint that is not below a `lossy` in-between
-   joint and not below a joint whose per-frame position channels vary (those are replaced by their mean);
-   the TypeScript `filePositions` must equal this reader's FK for every mapped joint;
+   maps the rig onto the 22 canonical joints and writes the canonical clip file at the file's own fps;
+2. the boundary check of that file: this package's own numpy BVH reader (training/bvh.py, written apart from
+   the TypeScript reader on purpose) and FK (training/geometry/fk.py) read the BVH file itself; the canonical
+   clip's FK must reproduce the file's world joint positions to 1e-3 cm for every mapped joint that is not
+   below a `lossy` in-between joint and not below a joint whose per-frame position channels vary (those are
+   replaced by their mean), and the file's `filePositions` must equal this reader's FK for every mapped joint.
+   It catches a canonical clip file that does not say what its BVH file says (a reader or mapping bug, a
+   changed format); nothing of the check goes into the output;
 3. the clip is resampled to the model fps (slerp rotations, linear root; training/resample.py), the
-   quaternion signs are flipped to w >= 0, and `<out>/<stem>.npz` is written
+   quaternions are normalised and standardised to w >= 0, and `<out>/<stem>.npz` is written
    (rotations [F, 22, 4] float32, root [F, 3] float32, offsets [22, 3] float32, fps, source);
 4. `<out>/index.json` gets the per-file report.
 
@@ -32,9 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .bvh import UNIT_SCALES, BvhError, descendants, forward_kinematics, local_transforms, quat_fk, read_bvh
+from .bvh import UNIT_SCALES, Bvh, BvhError, descendants, local_transforms, read_bvh
 from .contract import CANONICAL
-from .resample import positive_w, resample_clip, snap_fps
+from .geometry.fk import forward_kinematics_np
+from .geometry.quaternion import qnormalize_np, standardize_quaternion_np
+from .resample import resample_clip, snap_fps
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_DATA = REPO / ".cache" / "data"
@@ -121,12 +129,11 @@ def canonical_arrays(doc: dict) -> dict:
     return out
 
 
-def canonical_fk(parents, offsets: np.ndarray, rotations: np.ndarray, root: np.ndarray) -> np.ndarray:
-    """World positions [F, J, 3] of a canonical clip (root offset ignored: the root is at `root`)."""
-    F, J = rotations.shape[:2]
-    trans = np.broadcast_to(np.asarray(offsets, dtype=np.float64), (F, J, 3)).copy()
-    trans[:, 0] = root
-    return quat_fk(parents, rotations, trans)[0]
+def file_positions(bvh: Bvh, position_channels: str = "auto") -> np.ndarray:
+    """World positions ``(F, J, 3)`` (the reader's units, float64) of every joint of a BVH file, from its own
+    channels (``bvh.local_transforms``; the root's translation is its world position)."""
+    rotations, translations = local_transforms(bvh, position_channels)
+    return forward_kinematics_np(bvh.parents, bvh.offsets, rotations, translations[:, 0], translations)[0]
 
 
 def check_against_file(doc: dict, bvh) -> dict:
@@ -139,7 +146,7 @@ def check_against_file(doc: dict, bvh) -> dict:
         raise PrepareError("the canonical JSON's joints/parents are not the canonical skeleton's")
     mapping = doc["report"]["mapping"]
     lossy = [e["joint"] for e in doc["report"].get("lossy", [])]
-    file_pos, _ = forward_kinematics(bvh)
+    file_pos = file_positions(bvh)
     # joints whose per-frame translations vary (replaced by their mean by the canonicaliser)
     _, trans = local_transforms(bvh)
     moving = []
@@ -154,7 +161,7 @@ def check_against_file(doc: dict, bvh) -> dict:
         approx |= descendants(bvh.parents, bvh.index(name), include_self=False)
     for name, _ in moving:
         approx |= descendants(bvh.parents, bvh.index(name), include_self=True)
-    pos = canonical_fk(c["parents"], c["offsets"], c["rotations"], c["root"])
+    pos = forward_kinematics_np(c["parents"], c["offsets"], c["rotations"], c["root"])[0]
     strict, loose = [], []
     for ci, cname in enumerate(c["joints"]):
         fname = mapping.get(cname)
@@ -222,7 +229,7 @@ def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | 
     c = canonical_arrays(doc)
     fps_src = snap_fps(float(doc.get("fps") or bvh.fps))
     rot, root = resample_clip(c["rotations"], c["root"], fps_src, float(fps))
-    rot = positive_w(rot / np.linalg.norm(rot, axis=-1, keepdims=True))
+    rot = standardize_quaternion_np(qnormalize_np(rot))
     offsets = c["offsets"].copy()
     offsets[0] = 0.0
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 
-from .bvh import qslerp
+from .geometry.quaternion import qslerp_np
 
-__all__ = ["snap_fps", "resampled_frame_count", "resample_clip", "positive_w"]
+__all__ = ["snap_fps", "resampled_frame_count", "resample_clip"]
 
 
 def snap_fps(fps: float, tol: float = 1e-3) -> float:
@@ -32,8 +32,9 @@ def resampled_frame_count(frames: int, fps_src: float, fps: float) -> int:
     return int(math.floor((frames - 1) * fps / fps_src + 1e-6)) + 1
 
 
-def resample_clip(rotations: np.ndarray, root: np.ndarray, fps_src: float, fps: float):
-    """rotations [F, J, 4], root [F, 3] at fps_src -> (rotations [K, J, 4], root [K, 3]) at fps (float64)."""
+def resample_clip(rotations: np.ndarray, root: np.ndarray, fps_src: float, fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """rotations ``(F, J, 4)``, root ``(F, 3)`` cm at ``fps_src`` -> (rotations ``(K, J, 4)``, root ``(K, 3)`` cm)
+    at ``fps``, float64, K = ``resampled_frame_count(F, fps_src, fps)``."""
     rotations = np.asarray(rotations, dtype=np.float64)
     root = np.asarray(root, dtype=np.float64)
     F = rotations.shape[0]
@@ -54,7 +55,7 @@ def resample_clip(rotations: np.ndarray, root: np.ndarray, fps_src: float, fps: 
     i0 = np.where(last, F - 1, i0)
     t = np.where(last, 0.0, t)
     i1 = np.where(t > 0, i0 + 1, i0)
-    rot = qslerp(rotations[i0], rotations[i1], t[:, None])
+    rot = qslerp_np(rotations[i0], rotations[i1], t[:, None])
     # exact source frames stay exact (no renormalisation noise)
     exact = t == 0
     rot[exact] = rotations[i0[exact]]
@@ -62,10 +63,3 @@ def resample_clip(rotations: np.ndarray, root: np.ndarray, fps_src: float, fps: 
     rt[exact] = root[i0[exact]]
     return rot, rt
 
-
-def positive_w(rotations: np.ndarray) -> np.ndarray:
-    """Flip quaternion signs so that w >= 0 (same rotations)."""
-    q = np.array(rotations, copy=True)
-    neg = q[..., 0] < 0
-    q[neg] = -q[neg]
-    return q

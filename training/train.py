@@ -38,10 +38,14 @@ import numpy as np
 import torch
 
 from .data import DEFAULT_DATA_CONFIG, MotionDataset
-from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, root_scale, split_outputs
+from .contract import PARENTS
+from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, split_outputs
+from .geometry.fk import forward_kinematics
+from .geometry.height import height, root_scale
+from .geometry.quaternion import qnormalize
 from .losses import (
-    CONTACT_TERMS,
     DEFAULT_WEIGHTS,
+    LOSS_TERMS,
     adversarial_loss,
     contact_losses,
     cycle_loss,
@@ -56,12 +60,10 @@ from .losses import (
     twist_loss,
 )
 from .model import build_discriminator, build_generator
-from .quaternion import qnormalize
-from .skeleton import forward_kinematics, height
+from .plots import plot_losses
 
-__all__ = ["DEFAULT_CONFIG", "load_config", "Trainer", "main_train", "plot_losses", "LOSS_TERMS"]
+__all__ = ["DEFAULT_CONFIG", "load_config", "Trainer", "main_train"]
 
-LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation", *CONTACT_TERMS]
 #: Logged besides the loss terms: ``adv_gen`` (the LSGAN generator loss over the B != A pairs), ``disc`` (the
 #: discriminator loss), ``d_real`` / ``d_fake`` (mean discriminator scores), ``r1``.
 LOG_DIGITS = 5
@@ -275,7 +277,7 @@ class Trainer:
         h_a = height(off_a)
         rn = self.root_norm
         l_a, l_b = root_scale(off_a, rn), root_scale(off_b, rn)  # root length scales L (cm)
-        pos_a, _ = forward_kinematics(rot_a, off_a, root_a)
+        pos_a, _ = forward_kinematics(PARENTS, off_a, rot_a, root_a)
         r_a = (root_a - origin[:, None]) / l_a[:, None, None]
 
         # A -> B
@@ -284,7 +286,7 @@ class Trainer:
         qb_raw, r_b = split_outputs(y_b)
         q_b = qnormalize(qb_raw)
         root_b = r_b * l_b[:, None, None] + origin[:, None]
-        pos_b, _ = forward_kinematics(q_b, off_b, root_b)
+        pos_b, _ = forward_kinematics(PARENTS, off_b, q_b, root_b)
 
         # B -> A' (B's window edge-padded, as at inference)
         s_a = off_a.clone()
@@ -294,7 +296,7 @@ class Trainer:
         qc_raw, r_c = split_outputs(y_c)
         q_c = qnormalize(qc_raw)
         root_c = r_c * l_a[:, None, None] + origin[:, None]
-        pos_c, _ = forward_kinematics(q_c, off_a, root_c)
+        pos_c, _ = forward_kinematics(PARENTS, off_a, q_c, root_c)
 
         scale = distance_scale(std) if lc.get("distance", "normalised") == "normalised" else None
         out: dict = {}
@@ -570,51 +572,6 @@ def _r(v) -> float:
     """A logged value, rounded to ``LOG_DIGITS`` significant digits (log.jsonl is committed with a model)."""
     x = float(v.detach()) if isinstance(v, torch.Tensor) else float(v)
     return float(f"{x:.{LOG_DIGITS}g}")
-
-
-# ------------------------------------------------------------------------------------------------- plotting
-
-
-def plot_losses(log_path: str | Path, png_path: str | Path, smooth: int = 50) -> None:
-    """Loss curves from ``log.jsonl`` (one panel per term, log scale, moving average; validation as dots)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    train, val = [], []
-    with open(log_path, "r", encoding="utf-8") as f:
-        for line in f:
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            (val if r.get("split") == "val" else train).append(r)
-    if not train:
-        return
-    keys = ["total"] + LOSS_TERMS + ["adv_gen", "disc"]
-    fig, axes = plt.subplots(3, 4, figsize=(16, 10))
-    steps = np.array([r["step"] for r in train])
-    for ax, k in zip(axes.ravel(), keys):
-        y = np.array([r.get(k, np.nan) for r in train], np.float64)
-        if not np.isfinite(y).any():  # a term this log does not have (older runs)
-            ax.set_visible(False)
-            continue
-        ax.plot(steps, y, color="0.8", lw=0.5)
-        if len(y) >= 2:
-            n = max(1, min(smooth, len(y) // 5 or 1))
-            ys = np.convolve(y, np.ones(n) / n, mode="valid")
-            ax.plot(steps[n - 1 :], ys, color="C0", lw=1.2, label="train")
-        if val:
-            ax.plot([r["step"] for r in val], [r.get(k, np.nan) for r in val], "o-", color="C3", ms=3, lw=1, label="val")
-        ax.set_title(k)
-        if np.nanmin(y) > 0:
-            ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-    axes.ravel()[0].legend()
-    fig.tight_layout()
-    fig.savefig(png_path, dpi=80)
-    plt.close(fig)
 
 
 # ------------------------------------------------------------------------------------------------------ CLI

@@ -28,7 +28,7 @@ SYNTHETIC_SOURCES = ("test.bvh", "test2.bvh", "01_01.bvh", "01_03.bvh", "test3.b
 @pytest.fixture(scope="session")
 def synthetic_data_dir(tmp_path_factory) -> str:
     """A directory of synthetic prepared clips (``*.npz`` in the prepared-data format), 240 frames each."""
-    from training.data import write_synthetic_dataset
+    from training.synthetic import write_synthetic_dataset
 
     d = tmp_path_factory.mktemp("prepared")
     write_synthetic_dataset(str(d), sources=SYNTHETIC_SOURCES, frames=240, seed=3)

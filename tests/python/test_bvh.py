@@ -1,4 +1,5 @@
-"""training/bvh.py: the numpy BVH reader and FK (real files, hand-worked cases, Euler orders)."""
+"""training/bvh.py, the numpy BVH reader, with the geometry layer's FK and Euler angles (real files, hand-worked
+cases, Euler orders)."""
 
 from __future__ import annotations
 
@@ -11,15 +12,13 @@ import pytest
 from training.bvh import (
     UNIT_SCALES,
     BvhError,
-    euler_to_quat,
-    forward_kinematics,
     local_transforms,
     parse_bvh,
     position_channels_relative,
-    qmul,
-    qrot,
     read_bvh,
 )
+from training.geometry.fk import forward_kinematics_np
+from training.geometry.quaternion import qfrom_euler_np, qmul_np, qrot_np
 
 DATA = Path(__file__).resolve().parents[2] / ".cache" / "data"
 
@@ -31,6 +30,12 @@ REAL = [
     ("01_01.bvh", 31, 2752, 0.0083333),
     ("01_03.bvh", 31, 4511, 0.0083333),
 ]
+
+
+def forward_kinematics(bvh, position_channels: str = "auto"):
+    """(world positions ``(F, J, 3)``, global rotations ``(F, J, 4)``) of every joint of a parsed file."""
+    rotations, translations = local_transforms(bvh, position_channels)
+    return forward_kinematics_np(bvh.parents, bvh.offsets, rotations, translations[:, 0], translations)
 
 
 def _need(name: str) -> Path:
@@ -116,7 +121,7 @@ def test_fk_hand_worked():
     np.testing.assert_allclose(pos[1], [[1, 2, 3], [1, 12, 3], [1, 12, 8]], atol=1e-12)
     # the other order would put C at (-4, 12, 3): the product order matters
     s = math.sqrt(0.5)
-    np.testing.assert_allclose(glob[1, 0], qmul([s, 0, 0, s], [s, s, 0, 0]), atol=1e-12)
+    np.testing.assert_allclose(glob[1, 0], qmul_np([s, 0, 0, s], [s, s, 0, 0]), atol=1e-12)
     # scale multiplies offsets and position channels, not angles
     b2 = parse_bvh(HAND, scale=2.0)
     np.testing.assert_allclose(forward_kinematics(b2, "absolute")[0], 2 * pos, atol=1e-12)
@@ -184,13 +189,13 @@ def test_euler_matches_matrices(order):
             "Z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
         }[axis]
 
-    q = euler_to_quat(order, ang)
+    q = qfrom_euler_np(order, ang)
     v = rng.normal(size=3)
     for k in range(len(ang)):
         R = np.eye(3)
         for a, d in zip(order, ang[k]):
             R = R @ rot(a, d)  # file order = order of the product
-        np.testing.assert_allclose(qrot(q[k], v), R @ v, atol=1e-12)
+        np.testing.assert_allclose(qrot_np(q[k], v), R @ v, atol=1e-12)
 
 
 def test_errors_name_the_line():

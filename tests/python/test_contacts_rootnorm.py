@@ -8,10 +8,13 @@ import pytest
 import torch
 
 from training import metrics as M
-from training.data import MotionDataset, load_clips, make_synthetic_clip, make_synthetic_skeleton, split_clips
-from training.features import build_features, decode_outputs, root_scale
+from training.contract import JOINTS, PARENTS
+from training.data import MotionDataset, load_clips, split_clips
+from training.features import build_features, decode_outputs
+from training.geometry.fk import forward_kinematics, forward_kinematics_np
+from training.geometry.height import FOOT_INDICES, height, height_np, hip_height, root_scale
 from training.losses import contact_losses, height_loss
-from training.skeleton import FOOT_INDICES, forward_kinematics, height, hip_height
+from training.synthetic import make_synthetic_clip, make_synthetic_skeleton
 from training.train import Trainer, load_config
 
 
@@ -24,8 +27,6 @@ def _long_legs(off: torch.Tensor) -> torch.Tensor:
     """The same skeleton with 1.4x longer legs: the hip-height ratio differs from the H ratio."""
     o = off.clone()
     for name in ("LeftLeg", "LeftFoot", "RightLeg", "RightFoot"):
-        from training.skeleton import JOINTS
-
         o[..., JOINTS.index(name), :] *= 1.4
     return o
 
@@ -68,9 +69,9 @@ def test_hip_norm_identity_output_is_the_copy_root():
 def test_height_loss_root_term_is_zero_for_the_copy_with_hip_norm():
     rot, root, off = _clip()
     off_b = _long_legs(off)
-    pos_a, _ = forward_kinematics(rot, off, root)
+    pos_a, _ = forward_kinematics(PARENTS, off, rot, root)
     _, c_root = M.copy_retarget(rot[0].numpy(), root[0].numpy(), off[0].numpy(), off_b[0].numpy())
-    pos_b, _ = forward_kinematics(rot, off_b, torch.from_numpy(c_root).float()[None])
+    pos_b, _ = forward_kinematics(PARENTS, off_b, rot, torch.from_numpy(c_root).float()[None])
     # joints only (lambda_g = 0) vs with the root term: the root term vanishes with "hip", not with "height"
     joints = float(height_loss(pos_a, off, pos_b, off_b, 0.0, 30.0, root_norm="hip"))
     hip = float(height_loss(pos_a, off, pos_b, off_b, 5.0, 30.0, root_norm="hip"))
@@ -95,12 +96,12 @@ def _planted_clip(frames=60):
 
 def test_contact_losses_zero_for_a_scaled_copy_and_measure_skate_and_depth():
     rot, root, off = _planted_clip()
-    pos_a, _ = forward_kinematics(rot, off, root)
+    pos_a, _ = forward_kinematics(PARENTS, off, rot, root)
     contacts = torch.from_numpy(M.foot_contacts(pos_a[0].numpy(), 30.0, float(height(off))))[None]
     assert contacts.all()  # standing still on the floor: every foot joint is in contact
     floor = pos_a[0, :, FOOT_INDICES, 1].min(-1).values.quantile(0.05)[None]
     off_b = off * 1.3
-    pos_b, _ = forward_kinematics(rot, off_b, root * 1.3)
+    pos_b, _ = forward_kinematics(PARENTS, off_b, rot, root * 1.3)
     out = contact_losses(pos_a, off, pos_b, off_b, contacts, floor, 30.0)
     assert all(float(v) < 1e-6 for v in out.values()), out
     # sliding the output forward at 13 cm/s over the clip: contact_velocity is that speed in target heights/s
@@ -125,8 +126,8 @@ def test_contact_losses_zero_for_a_scaled_copy_and_measure_skate_and_depth():
 def test_clips_carry_the_evaluation_contacts(synthetic_data_dir):
     clips = load_clips(synthetic_data_dir)
     c = clips[0]
-    pos = M.fk(c.rotations, c.root, c.offsets)
-    assert np.array_equal(c.contacts, M.foot_contacts(pos, c.fps, M.height(c.offsets)))
+    pos = forward_kinematics_np(PARENTS, c.offsets, c.rotations, c.root)[0]
+    assert np.array_equal(c.contacts, M.foot_contacts(pos, c.fps, height_np(c.offsets)))
     assert c.floor == pytest.approx(M.floor_height(pos))
     ds = MotionDataset(synthetic_data_dir, {}, 40, 40)
     b = ds.sample_batch(3, np.random.default_rng(0))

@@ -15,7 +15,7 @@ import torch
 
 from training.export import ExportError, export_model, main_export
 from training.model import build_generator
-from training.train import LOSS_TERMS
+from training.losses import LOSS_TERMS
 
 
 def _tiny_checkpoint(path: Path, width=16, causal=False, input_skip=False, step=7, seed=0) -> Path:
@@ -186,7 +186,7 @@ def test_export_writes_torch_parity_vectors(tmp_path):
 
 
 def test_card_summary_is_written_from_the_numbers():
-    from training.export import summary_paragraph
+    from training.model_card import summary_paragraph
 
     def ev(net_skate, copy_skate, net_smooth=1.0, cycle=0.01):
         sc = {"network": {"footSkateCmPerSecond": net_skate, "smoothness": net_smooth, "cycle": cycle},

@@ -8,9 +8,12 @@ import pytest
 import torch
 
 from training import losses as L
-from training.data import make_synthetic_clip
-from training.quaternion import qfrom_axis_angle, qfrom_yaw, qmul
-from training.skeleton import JOINTS, TWIST_AXES, forward_kinematics, height
+from training.contract import JOINTS, PARENTS
+from training.geometry.fk import forward_kinematics
+from training.geometry.height import height
+from training.geometry.quaternion import qfrom_axis_angle, qfrom_yaw, qmul
+from training.skeleton import TWIST_AXES
+from training.synthetic import make_synthetic_clip
 
 J = len(JOINTS)
 
@@ -69,13 +72,13 @@ def test_twist_ignores_swing():
 
 def test_height_loss_zero_for_same_and_uniform_scale():
     rot, root, off = _clip()
-    pos, _ = forward_kinematics(rot, off, root)
+    pos, _ = forward_kinematics(PARENTS, off, rot, root)
     assert float(L.height_loss(pos, off, pos, off, per_second=30.0)) == 0.0
     # the same motion on a skeleton scaled by 2 (root trajectory scaled too) has the same normalised velocities
-    pos2, _ = forward_kinematics(rot, off * 2, root * 2)
+    pos2, _ = forward_kinematics(PARENTS, off * 2, rot, root * 2)
     assert float(L.height_loss(pos, off, pos2, off * 2, per_second=30.0)) < 1e-8
     # a root that moves twice as fast (in heights) costs
-    pos3, _ = forward_kinematics(rot, off, root * 2)
+    pos3, _ = forward_kinematics(PARENTS, off, rot, root * 2)
     assert float(L.height_loss(pos, off, pos3, off, per_second=30.0)) > 1e-4
 
 
@@ -87,8 +90,8 @@ def test_height_loss_known_value():
     rot = _identity(1, T)
     root_a = torch.tensor([[[0.0, 90.0, 0.0], [0.1 * H, 90.0, 0.0], [0.2 * H, 90.0, 0.0]]])
     root_b = torch.tensor([[[0.0, 90.0, 0.0], [0.3 * H, 90.0, 0.0], [0.6 * H, 90.0, 0.0]]])
-    pa, _ = forward_kinematics(rot, off, root_a)
-    pb, _ = forward_kinematics(rot, off, root_b)
+    pa, _ = forward_kinematics(PARENTS, off, rot, root_a)
+    pb, _ = forward_kinematics(PARENTS, off, rot, root_b)
     loss = L.height_loss(pa, off, pb, off, lambda_g=5.0, per_second=1.0, beta=1.0)
     # per frame root displacement 0.1 H vs 0.3 H: smooth-L1(0.2) = 0.5 * 0.04 = 0.02, times lambda_g = 5
     assert math.isclose(float(loss), 5.0 * 0.02, rel_tol=1e-3)
@@ -96,7 +99,7 @@ def test_height_loss_known_value():
 
 def test_disc_features_shape():
     rot, root, off = _clip(20)
-    pos, _ = forward_kinematics(rot, off, root)
+    pos, _ = forward_kinematics(PARENTS, off, rot, root)
     f = L.disc_features(pos, off, 30.0)
     assert f.shape == (1, 19, 43)
     assert torch.allclose(f[0, :, 22:], (off[0, 1:].norm(dim=-1) / 100.0).expand(19, 21))
@@ -143,13 +146,13 @@ def test_quat_norm_loss():
 
 def test_motion_distance_and_cycle():
     rot, root, off = _clip()
-    pos, _ = forward_kinematics(rot, off, root)
+    pos, _ = forward_kinematics(PARENTS, off, rot, root)
     h = height(off)
     r = root / h[:, None, None]
     assert float(L.cycle_loss(pos, rot, r, pos, -rot, r, h)) < 1e-10  # q and -q are the same rotation
     rot2 = rot.clone()
     rot2[..., 0, :] = qmul(qfrom_yaw(torch.tensor(0.5)), rot[..., 0, :])
-    pos2, _ = forward_kinematics(rot2, off, root)
+    pos2, _ = forward_kinematics(PARENTS, off, rot2, root)
     d = L.motion_distance(pos, rot, r, pos2, rot2, r, h)
     # a yaw change of the root: p (in the root frame) unchanged, only the root quaternion differs
     qerr = ((rot[..., 0, :] - rot2[..., 0, :]) ** 2).sum(-1).mean() / (J * 4)

@@ -11,29 +11,32 @@ import pytest
 import torch
 
 from training import metrics as M
+from training.contract import PARENTS
+from training.geometry.fk import forward_kinematics_np
+from training.geometry.height import FOOT_INDICES, height_np, hip_height_np
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
 
 
 def _clip(frames=90, seed=0):
-    from training.data import make_synthetic_clip
+    from training.synthetic import make_synthetic_clip
 
     rot, root, off = make_synthetic_clip(frames, seed)
     return rot.astype(np.float64), root.astype(np.float64), off.astype(np.float64)
 
 
-def test_height_and_hip_height_match_the_torch_skeleton():
-    from training.skeleton import height, hip_height
+def test_numpy_height_and_hip_height_are_the_torch_ones():
+    from training.geometry.height import height, hip_height
 
     _, _, off = _clip()
     t = torch.from_numpy(off)
-    assert M.height(off) == pytest.approx(float(height(t)), rel=1e-12)
-    assert M.hip_height(off) == pytest.approx(float(hip_height(t)), rel=1e-12)
+    assert height_np(off) == float(height(t)) and hip_height_np(off) == float(hip_height(t))
+    assert height_np(off.astype(np.float32)) == height_np(off)  # computed in float64 whatever the input
     # hand-worked: a skeleton whose every offset is one unit down the canonical bone directions
     dirs = np.array([d or [0, 0, 0] for d in M.CANONICAL["boneDirections"]], float)
-    assert M.height(dirs) == pytest.approx(8.0)
+    assert height_np(dirs) == pytest.approx(8.0)
     # hips -> LeftUpLeg (sideways) -> LeftLeg (down 1) -> LeftFoot (down 1) -> LeftToeBase (down 0.447)
-    assert M.hip_height(dirs) == pytest.approx(2.4472136)
+    assert hip_height_np(dirs) == pytest.approx(2.4472136)
 
 
 def test_features_match_training_features():
@@ -50,19 +53,19 @@ def test_uniform_scale_copy_is_exact(s):
     rot, root, off = _clip()
     e_rot, e_root, off_s = M.scaled_exact(rot, root, off, s)
     c_rot, c_root = M.copy_retarget(rot, root, off, off_s)
-    pos_c = M.fk(c_rot, c_root, off_s)
-    pos_e = M.fk(e_rot, e_root, off_s)
-    H = M.height(off_s)
+    pos_c = forward_kinematics_np(PARENTS, off_s, c_rot, c_root)[0]
+    pos_e = forward_kinematics_np(PARENTS, off_s, e_rot, e_root)[0]
+    H = height_np(off_s)
     assert M.mse_h(pos_c, pos_e, H) < 1e-20
     assert M.mse_h_short(pos_c, pos_e, H) < 1e-20
     assert M.uniform_scale_error(pos_c, pos_e, H) < 1e-12
     # world positions of the exact answer are the source's scaled by s about the first frame's horizontal root
     o = M.origin_of(root)
-    np.testing.assert_allclose(pos_e, o + (M.fk(rot, root, off) - o) * s, atol=1e-9)
+    np.testing.assert_allclose(pos_e, o + (forward_kinematics_np(PARENTS, off, rot, root)[0] - o) * s, atol=1e-9)
     # copy back: no cycle error; scaling keeps the height-normalised smoothness
     b_rot, b_root = M.copy_retarget(c_rot, c_root, off_s, off)
-    assert M.cycle_error(M.fk(b_rot, b_root, off), M.fk(rot, root, off), M.height(off)) < 1e-12
-    assert M.smoothness(pos_c, H, M.fk(rot, root, off), M.height(off), 30.0) == pytest.approx(1.0, rel=1e-9)
+    assert M.cycle_error(forward_kinematics_np(PARENTS, off, b_rot, b_root)[0], forward_kinematics_np(PARENTS, off, rot, root)[0], height_np(off)) < 1e-12
+    assert M.smoothness(pos_c, H, forward_kinematics_np(PARENTS, off, rot, root)[0], height_np(off), 30.0) == pytest.approx(1.0, rel=1e-9)
 
 
 def test_mse_h_known_values():
@@ -91,7 +94,7 @@ def _feet(frames=31):
     """Positions [F, 22, 3]: body at 90 cm, every foot joint on the floor and still."""
     p = np.zeros((frames, 22, 3))
     p[:, :, 1] = 90.0
-    for k, j in enumerate(M.FOOT_INDICES):
+    for k, j in enumerate(FOOT_INDICES):
         p[:, j] = [10.0 * (k - 1.5), 2.0 + 6.0 * (k % 2 == 0), 0.0]
     return p
 
@@ -110,7 +113,7 @@ def test_sliding_foot_has_the_speed_it_slides_at():
     tgt = _feet()
     fps, H = 30.0, 150.0
     t = np.arange(src.shape[0])
-    j = M.FOOT_INDICES[0]  # LeftFoot slides at 24 cm/s diagonally in the ground plane, and bobs up and down
+    j = FOOT_INDICES[0]  # LeftFoot slides at 24 cm/s diagonally in the ground plane, and bobs up and down
     tgt[:, j, 0] += 24.0 / fps * t * 0.6
     tgt[:, j, 2] += 24.0 / fps * t * 0.8
     tgt[:, j, 1] += 0.5 * np.sin(t)  # vertical motion does not count as skate
@@ -177,8 +180,8 @@ def test_knee_angles_and_pop():
 
 def test_smoothness_of_a_noisy_copy_is_worse():
     rot, root, off = _clip()
-    pos = M.fk(rot, root, off)
-    H = M.height(off)
+    pos = forward_kinematics_np(PARENTS, off, rot, root)[0]
+    H = height_np(off)
     noisy = pos + np.random.default_rng(0).normal(0, 1.0, pos.shape)
     assert M.smoothness(noisy, H, pos, H, 30.0) > 2.0
     assert M.smoothness(pos, H, pos, H, 30.0) == pytest.approx(1.0)

@@ -18,8 +18,10 @@ from training.model import (
     load_generator,
     receptive_field,
 )
-from training.quaternion import qfrom_axis_angle, qfrom_yaw, qmul, qrot, qyaw, wrap_angle
-from training.skeleton import JOINTS, PARENTS, forward_kinematics, height, hip_height
+from training.contract import JOINTS, PARENTS
+from training.geometry.fk import forward_kinematics
+from training.geometry.height import height, hip_height
+from training.geometry.quaternion import qfrom_axis_angle, qfrom_yaw, qmul, qrot, qyaw, wrap_angle
 
 J = len(JOINTS)
 
@@ -125,7 +127,7 @@ def test_quaternion_basics():
 
 
 def _simple_offsets() -> torch.Tensor:
-    from training.data import make_synthetic_skeleton
+    from training.synthetic import make_synthetic_skeleton
 
     return torch.from_numpy(make_synthetic_skeleton())
 
@@ -145,7 +147,7 @@ def test_fk_against_manual_chain():
     lul = JOINTS.index("LeftUpLeg")
     rot[0, 0, lul] = qfrom_axis_angle(torch.tensor([0.0, 0.0, 1.0]), torch.tensor(math.pi / 2))
     root = torch.tensor([[[1.0, 2.0, 3.0]]])
-    pos, glob = forward_kinematics(rot, off, root)
+    pos, glob = forward_kinematics(PARENTS, off, rot, root)
     ll, lf = JOINTS.index("LeftLeg"), JOINTS.index("LeftFoot")
     assert PARENTS[ll] == lul and PARENTS[lf] == ll
     # LeftUpLeg at root + (9, 0, 0); its 90-degree turn about +Z maps (0, -43, 0) -> (43, 0, 0)
@@ -226,7 +228,7 @@ def test_shared_vectors_fk_features_height():
     root = torch.tensor(d["motion"]["root"], dtype=torch.float64)[None]
     assert math.isclose(float(height(off_a)), d["heightA"], rel_tol=1e-9)
     assert math.isclose(float(hip_height(off_b)), d["hipHeightB"], rel_tol=1e-9)
-    pos, _ = forward_kinematics(rot, off_a, root)
+    pos, _ = forward_kinematics(PARENTS, off_a, rot, root)
     assert torch.allclose(pos[0], torch.tensor(d["motion"]["positions"], dtype=torch.float64), atol=1e-9)
     x = Fe.build_features(rot, root, off_a[None], off_b[None])
     assert torch.allclose(x[0], torch.tensor(d["features"], dtype=torch.float64), atol=1e-9)

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from training import metrics as M
-from training.bvh import UNIT_SCALES, forward_kinematics, local_transforms, read_bvh
-from training.prepare import PrepareError, canonical_skeleton, main_prepare, prepare_file
+from training.bvh import UNIT_SCALES, local_transforms, read_bvh
+from training.geometry.fk import forward_kinematics_np
+from training.prepare import PrepareError, canonical_skeleton, file_positions, main_prepare, prepare_file
 from training.resample import resample_clip, resampled_frame_count, snap_fps
 
 DATA = Path(__file__).resolve().parents[2] / ".cache" / "data"
@@ -87,9 +88,9 @@ def test_prepare_keeps_world_positions(prepared, stem, step):
     out, index = prepared
     e = index["files"][stem]
     with np.load(out / f"{stem}.npz") as z:
-        pos = M.fk(z["rotations"].astype(np.float64), z["root"].astype(np.float64), z["offsets"].astype(np.float64))
+        pos = forward_kinematics_np(M.PARENTS, z["offsets"], z["rotations"], z["root"])[0]
     b = read_bvh(DATA / f"{stem}.bvh", scale=e["scale"])
-    file_pos = forward_kinematics(b)[0][::step]
+    file_pos = file_positions(b)[::step]
     assert file_pos.shape[0] == pos.shape[0]
     for cname in e["checkedJoints"]:
         c = M.JOINTS.index(cname)
@@ -168,7 +169,7 @@ def _fake_canonical(corrupt: bool = False):
         canon = canonical_skeleton()
         idx = [b.index(n) for n in canon["joints"]]
         rots, trans = local_transforms(b)
-        pos = forward_kinematics(b)[0]
+        pos = file_positions(b)
         rot = rots[:, idx]
         if corrupt:
             rot[:, 7] = [1, 0, 0, 0]
@@ -193,11 +194,11 @@ def test_prepare_file_with_a_stand_in(tmp_path):
     with np.load(tmp_path / "out" / "canon.npz") as z:
         rot, root = z["rotations"], z["root"]
     b = read_bvh(p)
-    file_pos = forward_kinematics(b)[0][::2]  # 60 -> 30 fps: every other frame exactly
+    file_pos = file_positions(b)[::2]  # 60 -> 30 fps: every other frame exactly
     idx = [b.index(n) for n in M.JOINTS]
     off = b.offsets[idx].copy()
     off[0] = 0
-    np.testing.assert_allclose(M.fk(rot, root, off), file_pos[:, idx], atol=1e-3)
+    np.testing.assert_allclose(forward_kinematics_np(M.PARENTS, off, rot, root)[0], file_pos[:, idx], atol=1e-3)
     with pytest.raises(PrepareError, match="does not reproduce"):
         prepare_file(p, tmp_path / "out", fps=30, canonical_fn=_fake_canonical(corrupt=True))
 

@@ -66,7 +66,7 @@ def test_split_and_batches(synthetic_data_dir):
 
 
 def test_proportion_change_ranges():
-    from training.data import make_synthetic_skeleton
+    from training.synthetic import make_synthetic_skeleton
 
     off = make_synthetic_skeleton()
     rng = np.random.default_rng(1)
