@@ -19,13 +19,14 @@ from .skeleton import BONE_DIRECTIONS
 
 __all__ = ["BONE_LENGTHS_CM", "make_synthetic_skeleton", "make_synthetic_clip", "write_synthetic_dataset"]
 
-#: Length (cm) of each non-root joint's offset from its parent: a plausible adult of about 170 cm.
+#: Length (cm) of each non-root joint's offset from its parent: a plausible adult of about 170 cm (H = 160 cm,
+#: hip height 44 + 42 + 15 x 0.447 = 92.7 cm along the canonical directions).
 BONE_LENGTHS_CM: dict[str, float] = {
-    "Spine": 10, "Spine1": 11, "Spine2": 11, "Neck": 16, "Head": 10,
-    "LeftUpLeg": 9, "LeftLeg": 43, "LeftFoot": 41, "LeftToeBase": 14,
-    "RightUpLeg": 9, "RightLeg": 43, "RightFoot": 41, "RightToeBase": 14,
-    "LeftShoulder": 13, "LeftArm": 13, "LeftForeArm": 28, "LeftHand": 25,
-    "RightShoulder": 13, "RightArm": 13, "RightForeArm": 28, "RightHand": 25,
+    "Spine": 10.0, "Spine1": 11.0, "Spine2": 12.0, "Neck": 15.0, "Head": 11.0,
+    "LeftUpLeg": 9.0, "LeftLeg": 44.0, "LeftFoot": 42.0, "LeftToeBase": 15.0,
+    "RightUpLeg": 9.0, "RightLeg": 44.0, "RightFoot": 42.0, "RightToeBase": 15.0,
+    "LeftShoulder": 13.0, "LeftArm": 12.0, "LeftForeArm": 28.0, "LeftHand": 25.0,
+    "RightShoulder": 13.0, "RightArm": 12.0, "RightForeArm": 28.0, "RightHand": 25.0,
 }  # fmt: skip
 
 

@@ -134,10 +134,10 @@ def _simple_offsets() -> torch.Tensor:
 
 def test_height_and_hip_height():
     off = _simple_offsets()
-    # heightJoints: Spine 10, Spine1 11, Spine2 11, Neck 16, Head 10, LeftLeg 43, LeftFoot 41, LeftToeBase 14
-    assert math.isclose(float(height(off)), 156.0, rel_tol=1e-6)
-    # rest pose: hips -> foot = 43 + 41 down, toe 14 * 0.447 further down
-    assert math.isclose(float(hip_height(off)), 43 + 41 + 14 * 0.4472136, rel_tol=1e-5)
+    # heightJoints: Spine 10, Spine1 11, Spine2 12, Neck 15, Head 11, LeftLeg 44, LeftFoot 42, LeftToeBase 15
+    assert math.isclose(float(height(off)), 160.0, rel_tol=1e-6)
+    # rest pose: hips -> foot = 44 + 42 down, toe 15 * 0.447 further down
+    assert math.isclose(float(hip_height(off)), 44 + 42 + 15 * 0.4472136, rel_tol=1e-5)
 
 
 def test_fk_against_manual_chain():
@@ -150,10 +150,10 @@ def test_fk_against_manual_chain():
     pos, glob = forward_kinematics(PARENTS, off, rot, root)
     ll, lf = JOINTS.index("LeftLeg"), JOINTS.index("LeftFoot")
     assert PARENTS[ll] == lul and PARENTS[lf] == ll
-    # LeftUpLeg at root + (9, 0, 0); its 90-degree turn about +Z maps (0, -43, 0) -> (43, 0, 0)
+    # LeftUpLeg at root + (9, 0, 0); its 90-degree turn about +Z maps (0, -44, 0) -> (44, 0, 0)
     assert torch.allclose(pos[0, 0, lul], torch.tensor([10.0, 2.0, 3.0]), atol=1e-5)
-    assert torch.allclose(pos[0, 0, ll], torch.tensor([53.0, 2.0, 3.0]), atol=1e-4)
-    assert torch.allclose(pos[0, 0, lf], torch.tensor([94.0, 2.0, 3.0]), atol=1e-4)
+    assert torch.allclose(pos[0, 0, ll], torch.tensor([54.0, 2.0, 3.0]), atol=1e-4)
+    assert torch.allclose(pos[0, 0, lf], torch.tensor([96.0, 2.0, 3.0]), atol=1e-4)
     assert torch.allclose(glob[0, 0, lf], rot[0, 0, lul], atol=1e-6)
 
 
@@ -174,16 +174,16 @@ def test_features_hand_worked():
     root = torch.tensor([[[10.0, 90.0, 20.0], [13.0, 91.0, 24.0]]])
     x = Fe.build_features(rot, root, off_a[None], off_b[None])
     assert x.shape == (1, 2, 223) and Fe.NUM_INPUT == 223
-    H = 156.0
+    H = 160.0
     p = x[0, :, Fe.SLICES["p"]].reshape(2, J, 3)
     q = x[0, :, Fe.SLICES["q"]].reshape(2, J, 4)
     r = x[0, :, Fe.SLICES["r"]]
     s = x[0, :, Fe.SLICES["s"]].reshape(2, J, 3)
-    # p is in the root's frame: the root's yaw cancels; LeftUpLeg at (9,0,0), LeftLeg at (9+43, 0, 0)
+    # p is in the root's frame: the root's yaw cancels; LeftUpLeg at (9,0,0), LeftLeg at (9+44, 0, 0)
     assert torch.allclose(p[:, 0], torch.zeros(2, 3), atol=1e-5)
     assert torch.allclose(p[:, lul], torch.tensor([9.0, 0.0, 0.0]).expand(2, 3), atol=1e-4)
-    assert torch.allclose(p[:, ll], torch.tensor([52.0, 0.0, 0.0]).expand(2, 3), atol=1e-4)
-    assert torch.allclose(p[:, JOINTS.index("Head")], torch.tensor([0.0, 58.0, 0.0]).expand(2, 3), atol=1e-4)
+    assert torch.allclose(p[:, ll], torch.tensor([53.0, 0.0, 0.0]).expand(2, 3), atol=1e-4)
+    assert torch.allclose(p[:, JOINTS.index("Head")], torch.tensor([0.0, 59.0, 0.0]).expand(2, 3), atol=1e-4)
     # q: the root's global rotation, the others local, w >= 0
     assert torch.allclose(q[:, 0], yaw.expand(2, 4), atol=1e-6)
     assert torch.allclose(q[1, JOINTS.index("Head")], torch.tensor([1.0, 0.0, 0.0, 0.0]))
@@ -202,7 +202,7 @@ def test_decode_outputs():
     origin = torch.tensor([[100.0, 0.0, -50.0]])
     rot, root = Fe.decode_outputs(y, off, origin)
     assert torch.allclose(rot, torch.tensor([1.0, 0.0, 0.0, 0.0]).expand(1, 3, J, 4))
-    assert torch.allclose(root[0, 0], torch.tensor([100.0 + 15.6, 78.0, -50.0 - 31.2]), atol=1e-4)
+    assert torch.allclose(root[0, 0], torch.tensor([100.0 + 16.0, 80.0, -50.0 - 32.0]), atol=1e-4)
 
 
 def test_edge_pad():
