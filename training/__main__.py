@@ -67,6 +67,7 @@ COMMANDS = {"evalset": _evalset, "fetch": _fetch, "prepare": _prepare, "train": 
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Dispatch ``python -m training <command> ...`` to the command's ``main_*``; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
         print(__doc__.strip())

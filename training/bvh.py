@@ -65,30 +65,34 @@ class Bvh:
     """A parsed BVH file (lengths already multiplied by the reader's scale)."""
 
     names: list[str]
-    parents: np.ndarray  # [J] int, -1 for the root, parents[j] < j
-    offsets: np.ndarray  # [J, 3] float64
+    parents: np.ndarray  # (J,) int, -1 for the root, parents[j] < j
+    offsets: np.ndarray  # (J, 3) float64
     channels: list[list[str]]  # per joint, e.g. ["Xposition", ..., "Zrotation"]
     end_sites: list[np.ndarray | None]  # first End Site offset per joint (scaled) or None
     frame_time: float
-    motion: np.ndarray  # [F, C] float64 raw channel values (positions scaled, angles in degrees)
-    channel_start: np.ndarray  # [J] index of the joint's first channel in a motion row
+    motion: np.ndarray  # (F, C) float64 raw channel values (positions scaled, angles in degrees)
+    channel_start: np.ndarray  # (J,) index of the joint's first channel in a motion row
     scale: float = 1.0
     file_name: str | None = None
     warnings: list[str] = dataclasses.field(default_factory=list)
 
     @property
     def frame_count(self) -> int:
+        """F, the number of frames read (the `Frames:` count)."""
         return int(self.motion.shape[0])
 
     @property
     def joint_count(self) -> int:
+        """J, the number of joints (End Sites are not joints)."""
         return len(self.names)
 
     @property
     def fps(self) -> float:
+        """Frames per second, 1 / `Frame Time` (0 when the frame time is not positive)."""
         return 1.0 / self.frame_time if self.frame_time > 0 else 0.0
 
     def index(self, name: str) -> int:
+        """The index of the joint called ``name`` (ValueError when there is none)."""
         return self.names.index(name)
 
 
@@ -104,7 +108,8 @@ def _tokens(text: str):
 
 
 def parse_bvh(text: str, scale: float = 1.0, file_name: str | None = None) -> Bvh:
-    """Parse BVH text. `scale` multiplies every length (offsets and position channels)."""
+    """Parse BVH text. `scale` multiplies every length (offsets, End Sites and position channels), e.g. 100 for
+    metres -> cm; angles stay in degrees. BvhError (with the line) on a malformed file."""
     toks = list(_tokens(text))
     n = len(toks)
     i = 0
@@ -286,7 +291,8 @@ def read_bvh(path: str | Path, scale: float = 1.0) -> Bvh:
 
 
 def position_channels_relative(bvh: Bvh, j: int, mode: str = "auto") -> bool:
-    """Whether joint j's position channels are added to its OFFSET (see the module doc)."""
+    """Whether joint j's position channels are added to its OFFSET (see the module doc); ``mode`` "auto" decides
+    from frame 0, "absolute" / "relative" force the answer (False for a joint without position channels)."""
     if mode not in ("auto", "absolute", "relative"):
         raise ValueError(f"position_channels must be auto, absolute or relative, not {mode!r}")
     s = int(bvh.channel_start[j])
@@ -308,7 +314,8 @@ def position_channels_relative(bvh: Bvh, j: int, mode: str = "auto") -> bool:
 
 
 def local_transforms(bvh: Bvh, position_channels: str = "auto") -> tuple[np.ndarray, np.ndarray]:
-    """Per-frame local rotations [F, J, 4] and translations [F, J, 3] of every file joint.
+    """Per-frame local rotations ``(F, J, 4)`` (unit, w x y z) and translations ``(F, J, 3)`` (the reader's units)
+    of every file joint, float64.
 
     The root's translation is its world position. `position_channels`: "auto" | "absolute" | "relative".
     """
@@ -334,7 +341,8 @@ def local_transforms(bvh: Bvh, position_channels: str = "auto") -> tuple[np.ndar
 
 
 def descendants(parents, j: int, include_self: bool = True) -> set[int]:
-    """Indices of joint j's descendants (parents[k] < k)."""
+    """Indices of joint j's descendants, given ``parents`` ``(J,)`` with parents[k] < k (and j itself unless
+    ``include_self`` is False)."""
     out = {j}
     for k, p in enumerate(parents):
         if p in out and k != j:

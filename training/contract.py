@@ -29,7 +29,7 @@ if NUM_JOINTS != int(PROTOCOL["jointCount"]):
                      f"{PROTOCOL['jointCount']}")
 #: Joints whose rest offset lengths add up to the height H(s).
 HEIGHT_JOINTS: list[str] = list(CANONICAL["heightJoints"])
-#: The four foot and toe joints in the order of contact arrays ``[F, 4]``: left foot, left toe, right foot, right toe.
+#: The four foot and toe joints in the order of contact arrays ``(F, 4)``: left foot, left toe, right foot, right toe.
 FOOT_JOINTS: list[str] = [*CANONICAL["footJoints"]["left"], *CANONICAL["footJoints"]["right"]]
 
 #: The network's per-frame input blocks ``(name, channels)`` in order (p, q, r, s), and its output blocks (q, r).

@@ -1,12 +1,12 @@
 """Training data: prepared canonical clips -> random windows with source and target skeletons.
 
-Prepared files (docs/ARCHITECTURE.md): ``<dir>/<clip>.npz`` with ``rotations [F, 22, 4]`` (w >= 0), ``root
-[F, 3]`` cm, ``offsets [22, 3]`` cm (root row 0), ``fps``, ``source`` (file name). Clips whose fps differs from
+Prepared files (docs/ARCHITECTURE.md): ``<dir>/<clip>.npz`` with ``rotations (F, 22, 4)`` (w >= 0), ``root
+(F, 3)`` cm, ``offsets (22, 3)`` cm (root row 0), ``fps``, ``source`` (file name). Clips whose fps differs from
 the config's are resampled on load (slerp rotations, linear root).
 
 ``data.include`` (optional): glob patterns (``fnmatch``, e.g. ``"131_*.bvh"``) of the source names to train and
 validate on; clips that match none are not used (the CMU-only model uses it). Each clip carries the source's
-foot contacts ``[F, 4]`` (``metrics.foot_contacts``, the evaluation's definition) and its floor (cm, the
+foot contacts ``(F, 4)`` (``metrics.foot_contacts``, the evaluation's definition) and its floor (cm, the
 evaluation's floor, ``metrics.floor_height``), for the contact losses.
 
 Split (config ``data.split``, by source file name, case-insensitive, with or without directory; a name with
@@ -105,13 +105,15 @@ def _merged(cfg: dict | None) -> dict:
 
 @dataclass
 class Clip:
+    """A prepared clip at the training frame rate (lengths in cm), with the source's foot contacts and floor."""
+
     name: str  # npz stem
     source: str  # source file name
-    rotations: np.ndarray  # [F, 22, 4] float32
-    root: np.ndarray  # [F, 3] float32 cm
-    offsets: np.ndarray  # [22, 3] float32 cm
+    rotations: np.ndarray  # (F, 22, 4) float32
+    root: np.ndarray  # (F, 3) float32 cm
+    offsets: np.ndarray  # (22, 3) float32 cm
     fps: float
-    contacts: np.ndarray = field(default=None)  # [F, 4] bool, foot contacts of the clip (metrics.foot_contacts)
+    contacts: np.ndarray = field(default=None)  # (F, 4) bool, foot contacts of the clip (metrics.foot_contacts)
     floor: float = 0.0  # cm, the clip's floor y (clip_floor)
 
     def __post_init__(self):
@@ -120,6 +122,7 @@ class Clip:
 
     @property
     def frames(self) -> int:
+        """F, the clip's frame count."""
         return int(self.rotations.shape[0])
 
 
@@ -134,6 +137,8 @@ def clip_contacts(rotations: np.ndarray, root: np.ndarray, offsets: np.ndarray, 
 
 @dataclass
 class Segment:
+    """Frames ``[start, end)`` of a clip with the role the split gives them."""
+
     clip: Clip
     start: int
     end: int  # exclusive
@@ -141,6 +146,7 @@ class Segment:
 
     @property
     def frames(self) -> int:
+        """The segment's frame count."""
         return self.end - self.start
 
 
@@ -148,7 +154,8 @@ class Segment:
 
 
 def load_clips(data_dir: str, fps: float | None = 30.0) -> list[Clip]:
-    """All ``*.npz`` in ``data_dir`` (sorted by name), resampled to ``fps`` (None: keep), w >= 0."""
+    """All ``*.npz`` in ``data_dir`` (sorted by name) as Clips: resampled to ``fps`` (None: keep), rotations
+    ``(F, 22, 4)`` normalised with w >= 0, root ``(F, 3)`` cm, offsets ``(22, 3)`` cm with the root row zeroed."""
     paths = sorted(glob.glob(os.path.join(data_dir, "*.npz")))
     clips = []
     for p in paths:
@@ -232,7 +239,7 @@ def proportion_change(
 ) -> np.ndarray:
     """Scale each bone group of ``PROPORTION_GROUPS`` by its own factor (log-uniform in [lo, hi]; with
     ``exclude=(a, b)`` the factor is drawn from [lo, a] U [b, hi] instead, for out-of-range validation targets).
-    offsets ``[22, 3]`` -> ``[22, 3]``."""
+    offsets ``(22, 3)`` -> ``(22, 3)``."""
     off = np.array(offsets, dtype=np.float32, copy=True)
     for idx in _GROUPS.values():
         if exclude is None:
@@ -260,9 +267,9 @@ class MotionDataset:
     be given instead of ``data_dir``. ``split`` is "train" (training segments, augmentation on) or "val"
     (validation motion + unseen-skeleton motion, no yaw/scale augmentation; targets as in the module doc).
     ``sample_batch(batch_size, rng)`` -> dict of torch tensors:
-      ``rotations [B, L, 22, 4]``, ``root [B, L, 3]`` (cm), ``origin [B, 3]`` (x0, 0, z0),
-      ``offsets_a [B, 22, 3]``, ``offsets_b [B, 22, 3]``, ``contacts [B, L, 4]`` bool (the source's foot
-      contacts), ``floor [B]`` (cm, the source clip's floor, scaled with it), ``same [B]`` bool, with
+      ``rotations (B, L, 22, 4)``, ``root (B, L, 3)`` (cm), ``origin (B, 3)`` (x0, 0, z0),
+      ``offsets_a (B, 22, 3)``, ``offsets_b (B, 22, 3)``, ``contacts (B, L, 4)`` bool (the source's foot
+      contacts), ``floor (B,)`` (cm, the source clip's floor, scaled with it), ``same (B,)`` bool, with
       ``L = pad_left + window + pad_right``; the window's output frames are ``[pad_left, pad_left + window)``.
     """
 
@@ -313,12 +320,14 @@ class MotionDataset:
 
     @property
     def length(self) -> int:
+        """L, the frames of one item: ``pad_left + window + pad_right``."""
         return self.pad_left + self.window + self.pad_right
 
     def __len__(self) -> int:
         return int(sum(s.frames for s in self.segments))
 
     def describe(self) -> dict:
+        """The split for split.json: per split the segments as ``source[start:end]``, and the skeleton counts."""
         return {
             k: [f"{s.clip.source}[{s.start}:{s.end}]" for s in v] for k, v in self.splits.items()
         } | {"train_skeletons": len(self.train_skeletons), "unseen_skeletons": len(self.unseen_skeletons)}
@@ -355,6 +364,7 @@ class MotionDataset:
         return proportion_change(base, rng, lo, hi, exclude=tuple(prop["range"])), False
 
     def sample_item(self, rng: np.random.Generator) -> dict:
+        """One item as numpy arrays, the keys and shapes of ``sample_batch`` without the batch axis."""
         train = self.split == "train"
         seg = self.segments[int(rng.choice(len(self.segments), p=self.weights))]
         rot, root, origin, contacts = self._window(seg, rng)
@@ -389,6 +399,7 @@ class MotionDataset:
         }
 
     def sample_batch(self, batch_size: int, rng: np.random.Generator) -> dict:
+        """``batch_size`` items stacked into torch tensors (the class doc lists the keys and shapes)."""
         items = [self.sample_item(rng) for _ in range(batch_size)]
         out = {k: torch.from_numpy(np.stack([it[k] for it in items])) for k in items[0] if k != "same"}
         out["same"] = torch.tensor([it["same"] for it in items], dtype=torch.bool)

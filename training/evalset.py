@@ -62,6 +62,7 @@ def held_out_files(config: dict, data_dir: Path, per_pattern: int | None = None,
 
 
 def main_evalset(argv: list[str] | None = None) -> int:
+    """``python -m training evalset``; returns the exit status."""
     from .train import load_config
 
     ap = argparse.ArgumentParser(prog="python -m training evalset", description=__doc__.splitlines()[0])

@@ -46,7 +46,7 @@ DEFAULT_DATA = REPO / "training" / "data" / "prepared"
 
 
 class _Runner:
-    """A generator: normalised, padded ``[1, T + pad_left + pad_right, 223]`` -> ``[1, T, 91]``."""
+    """A generator: normalised, padded ``(1, T + pad_left + pad_right, 223)`` -> ``(1, T, 91)``."""
 
     pad_left: int  # input frames before / after the outputs: the model's (receptive field - 1) split
     pad_right: int
@@ -57,14 +57,14 @@ class _Runner:
     fps: float = 30.0
     config: dict = {}
     name = "network"
-    #: The root length scale L of features.py (``"hip"`` or ``"height"``).
+    #: The root length scale L (training/geometry/height.py ``root_scale``: ``"hip"`` or ``"height"``).
     root_norm: str = "height"
 
     def _run(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def infer(self, features: np.ndarray, window: int = 2048) -> np.ndarray:
-        """features ``[T, 223]`` (un-normalised) -> raw outputs ``[T, 91]`` (float64)."""
+        """features ``(T, 223)`` (un-normalised) -> raw outputs ``(T, 91)`` (float64)."""
         x = (features - self.mean) / self.std
         if self.clip is not None:
             x = np.clip(x, -self.clip, self.clip)
@@ -80,6 +80,8 @@ class _Runner:
 
 
 class TorchRunner(_Runner):
+    """The generator of a training checkpoint, run with torch (float32, CPU) and the checkpoint's normalisation."""
+
     def __init__(self, checkpoint: str | Path):
         import torch
 
@@ -104,6 +106,8 @@ class TorchRunner(_Runner):
 
 
 class OnnxRunner(_Runner):
+    """An exported bundle's model.onnx, run with onnxruntime (CPU) and model.json's normalisation and clamp."""
+
     def __init__(self, model_dir: str | Path):
         import onnxruntime as ort
 
@@ -135,7 +139,7 @@ class OnnxRunner(_Runner):
 
 
 def network_retarget(runner: _Runner, rotations, root, off_a, off_b, window: int = 2048):
-    """Source clip on ``off_a`` -> ``(rotations [T, 22, 4], root [T, 3])`` on ``off_b`` (float64)."""
+    """Source clip on ``off_a`` -> ``(rotations (T, 22, 4), root (T, 3))`` on ``off_b`` (float64)."""
     feats = M.input_features(rotations, root, off_a, off_b, root_norm=runner.root_norm)
     y = runner.infer(feats, window)
     T = y.shape[0]
@@ -145,7 +149,8 @@ def network_retarget(runner: _Runner, rotations, root, off_a, off_b, window: int
 
 
 def evaluate_pair(runner, rot, root, off_a, off_b, fps: float, window: int = 2048) -> dict:
-    """All per-pair metrics, network and copy."""
+    """All per-pair metrics, network (when ``runner`` is given) and copy: rot ``(F, 22, 4)``, root ``(F, 3)`` cm
+    of the source on off_a ``(22, 3)`` cm, retargeted onto off_b ``(22, 3)`` cm."""
     H_a, H_b = height_np(off_a), height_np(off_b)
     pos_a = forward_kinematics_np(PARENTS, off_a, rot, root)[0]
     contacts = M.foot_contacts(pos_a, fps, H_a)
@@ -177,6 +182,8 @@ def evaluate_pair(runner, rot, root, off_a, off_b, fps: float, window: int = 204
 
 
 def evaluate_uniform(runner, rot, root, off_a, s: float, window: int = 2048) -> dict:
+    """Uniform-scale errors (RMS / H of the target ``s * off_a``) of the copy and the network against the exact
+    answer; rot ``(F, 22, 4)``, root ``(F, 3)`` cm, off_a ``(22, 3)`` cm -> ``{"copy": e, "network": e}``."""
     e_rot, e_root, off_s = M.scaled_exact(rot, root, off_a, s)
     pos_e = forward_kinematics_np(PARENTS, off_s, e_rot, e_root)[0]
     H = height_np(off_s)
@@ -257,6 +264,8 @@ def _mean(values):
 
 
 def summarise(pairs: list[dict], uniform: list[dict], has_network: bool) -> dict:
+    """Means of the per-pair metrics per (motion, skeleton) scenario and over all pairs, and of the uniform-scale
+    errors per scale (foot skate only over pairs with contacts)."""
     scen = {}
     keys = sorted({(p["motion"], p["skeleton"]) for p in pairs})
     for m, s in keys + [("all", "all")]:
@@ -285,6 +294,8 @@ def summarise(pairs: list[dict], uniform: list[dict], has_network: bool) -> dict
 
 def run_evaluation(runner, data_dir: Path, config: dict, fps: float, window: int = 2048, seen_frames: int = 600,
                    proportion_targets: int = 2, max_frames: int | None = None, progress: bool = True) -> dict:
+    """The evaluation report (the module doc): every (source, target) pair and uniform scale of the prepared
+    clips in ``data_dir`` under ``config``'s split; ``runner`` None evaluates the copy alone."""
     sources, targets = build_evaluation_set(Path(data_dir), config, fps, seen_frames, proportion_targets, max_frames)
     pairs, uniform = [], []
     t0 = time.time()
@@ -323,6 +334,7 @@ def _f(x, digits=3):
 
 
 def markdown(report: dict) -> str:
+    """The report's summary as markdown tables (scenarios, uniform scales) with the contact definition."""
     s = report["summary"]
     has_net = any("network" in v for v in s["scenarios"].values())
     lines = [
@@ -347,6 +359,7 @@ def markdown(report: dict) -> str:
 
 
 def main_evaluate(argv: list[str] | None = None) -> int:
+    """``python -m training evaluate``; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m training evaluate", description="Evaluation protocol: network vs copy baseline.")
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--checkpoint", type=Path, help="a training checkpoint (torch)")

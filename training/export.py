@@ -1,8 +1,8 @@
 """`python -m training export`: a training checkpoint -> `public/models/<name>/` (model.onnx, model.json,
 MODEL_CARD.md (training/model_card.py), loss_curve.png (training/plots.py), log.jsonl, parity.json).
 
-The ONNX graph (docs/ARCHITECTURE.md, "Network features"): input `x` `[N, T + pad_left + pad_right, 223]`
-float32 (normalised, edge-padded), output `y` `[N, T, 91]` float32, dynamic N and T, opset 17. BatchNorm is
+The ONNX graph (docs/ARCHITECTURE.md, "Network features"): input `x` `(N, T + pad_left + pad_right, 223)`
+float32 (normalised, edge-padded), output `y` `(N, T, 91)` float32, dynamic N and T, opset 17. BatchNorm is
 folded into the convolutions and dropout removed (training/model.py `export_generator`); the traced module slices
 its residuals with constant (negative) indices, so the graph has no Shape/Gather int64 arithmetic; every Conv has
 explicit `pads` (zero: valid convolutions). Before anything is written, onnxruntime is checked against torch to
@@ -34,7 +34,7 @@ PARITY_TOL = 1e-5
 
 
 class ExportError(RuntimeError):
-    pass
+    """The export cannot go on (parity check failed, a bad rule file); nothing is left half written."""
 
 
 # ------------------------------------------------------------------------------------------ the traced graph
@@ -169,6 +169,7 @@ def export_onnx(generator, path: Path, opset: int = OPSET, lengths=(1, 37), batc
 
 
 def git_version() -> str:
+    """The checkout's commit (``git rev-parse HEAD``), or "unknown"."""
     try:
         r = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
         sha = r.stdout.strip()
@@ -260,6 +261,8 @@ def normalisation_rule(fraction: float, typical_min: float, limit: float, blocks
 
 def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data: list[dict], steps: int,
                      metrics: dict | None, log: dict) -> dict:
+    """model.json (docs/ARCHITECTURE.md, "model.json") of generator ``gen``: ``norm`` its input mean/std
+    ``(223,)``, ``check`` the parity report of ``export_onnx``, ``data`` from ``training_data``."""
     from .features import INPUT_BLOCKS, OUTPUT_BLOCKS
     from .contract import CANONICAL, JOINTS, PARENTS
 
@@ -337,7 +340,7 @@ PARITY = {"N": 1, "T": 20, "A": 0.37, "B": 0.11, "C": 0.5, "D": 0.25, "E": 0.013
 def parity_input(N: int, T: int, A: float, B: float, C: float, D: float, E: float, pad_left: int,
                  pad_right: int, channels: int = 223) -> np.ndarray:
     """The deterministic parity input (the same formula as tests/fixtures/make_tiny_model.py), float32
-    ``[N, T + pad_left + pad_right, channels]``; the pads are the model's (``gen.pad_left``, model.json)."""
+    ``(N, T + pad_left + pad_right, channels)``; the pads are the model's (``gen.pad_left``, model.json)."""
     n = np.arange(N, dtype=np.float64)[:, None, None]
     t = np.arange(T + pad_left + pad_right, dtype=np.float64)[None, :, None]
     c = np.arange(channels, dtype=np.float64)[None, None, :]
@@ -390,6 +393,7 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
                  sources: Path = DEFAULT_SOURCES, prepared: Path = DEFAULT_PREPARED, quiet: bool = False,
                  ablation_path: Path | None = None, rule_path: Path | None = None, rule_model: str | None = None,
                  notes: list[str] | None = None) -> Path:
+    """Write ``out/name/`` (module doc) from a training checkpoint; returns the folder. ExportError on failure."""
     from .model import load_generator
 
     checkpoint = Path(checkpoint)
@@ -465,6 +469,7 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
 
 
 def main_export(argv: list[str] | None = None) -> int:
+    """``python -m training export``; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m training export", description="checkpoint -> ONNX bundle")
     ap.add_argument("--checkpoint", type=Path, required=True, help="training checkpoint (checkpoint.pt)")
     ap.add_argument("--name", required=True, help="bundle name: public/models/<name>/")

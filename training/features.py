@@ -76,14 +76,14 @@ OUT_SLICES = _slices(OUTPUT_BLOCKS)  # output channel ranges: q 0:88, r 88:91
 
 
 def origin_of(root: torch.Tensor) -> torch.Tensor:
-    """The feature origin ``(x0, 0, z0)`` from a clip's root trajectory ``[..., T, 3]`` -> ``[..., 3]``."""
+    """The feature origin ``(x0, 0, z0)`` from a clip's root trajectory ``(..., T, 3)`` -> ``(..., 3)``."""
     o = root[..., 0, :].clone()
     o[..., 1] = 0.0
     return o
 
 
 def local_positions(positions: torch.Tensor, root_rotation: torch.Tensor) -> torch.Tensor:
-    """``inv(G_root) (pos_j - pos_root)``: positions ``[..., T, J, 3]``, root_rotation ``[..., T, 4]`` -> ``[..., T, J, 3]``."""
+    """``inv(G_root) (pos_j - pos_root)``: positions ``(..., T, J, 3)``, root_rotation ``(..., T, 4)`` -> ``(..., T, J, 3)``."""
     rel = positions - positions[..., :1, :]
     return qrot(qconj(root_rotation).unsqueeze(-2), rel)
 
@@ -98,9 +98,9 @@ def features_from_positions(
 ) -> torch.Tensor:
     """Assemble the 223 channels when FK has already been run.
 
-    positions ``[B, T, J, 3]`` world (cm), rotations ``[B, T, J, 4]`` local, root ``[B, T, 3]`` (cm),
-    source_scale ``[B]`` L(source) in cm (``root_scale``), offsets_target ``[B, J, 3]``, origin ``[B, 3]``
-    -> ``[B, T, 223]``.
+    positions ``(B, T, J, 3)`` world (cm), rotations ``(B, T, J, 4)`` local, root ``(B, T, 3)`` (cm),
+    source_scale ``(B,)`` L(source) in cm (``root_scale``), offsets_target ``(B, J, 3)``, origin ``(B, 3)``
+    -> ``(B, T, 223)``.
     """
     B, T = rotations.shape[:2]
     p = local_positions(positions, rotations[..., 0, :]).reshape(B, T, 3 * J)
@@ -120,10 +120,10 @@ def build_features(
 ) -> torch.Tensor:
     """Input features of a source motion for a target skeleton (un-normalised).
 
-    rotations ``[B, T, J, 4]`` local unit quaternions (root global), root ``[B, T, 3]`` cm,
-    offsets_source ``[B, J, 3]`` cm, offsets_target ``[B, J, 3]`` cm (root rows are ignored for s: zeroed),
-    origin ``[B, 3]`` ``(x0, 0, z0)`` (default: the first frame of ``root``), root_norm (``geometry.height.ROOT_NORMS``)
-    -> ``[B, T, 223]``.
+    rotations ``(B, T, J, 4)`` local unit quaternions (root global), root ``(B, T, 3)`` cm,
+    offsets_source ``(B, J, 3)`` cm, offsets_target ``(B, J, 3)`` cm (root rows are ignored for s: zeroed),
+    origin ``(B, 3)`` ``(x0, 0, z0)`` (default: the first frame of ``root``), root_norm (``geometry.height.ROOT_NORMS``)
+    -> ``(B, T, 223)``.
     """
     if origin is None:
         origin = origin_of(root)
@@ -135,7 +135,7 @@ def build_features(
 
 def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, clip: torch.Tensor | None = None) -> torch.Tensor:
     """``(x - mean) / std`` per channel, clamped to ``[-clip, clip]`` per channel when ``clip`` is given (the
-    TypeScript ``normaliseFeatures`` computes the same); x ``[..., C]``, mean/std/clip ``[C]``."""
+    TypeScript ``normaliseFeatures`` computes the same); x ``(..., C)``, mean/std/clip ``(C,)``."""
     y = (x - mean) / std
     if clip is not None:
         y = torch.maximum(torch.minimum(y, clip), -clip)
@@ -143,11 +143,13 @@ def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, clip: torc
 
 
 def denormalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+    """The inverse of ``normalise`` (without the clamp): ``x * std + mean``; x ``(..., C)``, mean/std ``(C,)``."""
     return x * std + mean
 
 
 def edge_pad(x: torch.Tensor, left: int, right: int, dim: int = 1) -> torch.Tensor:
-    """Repeat the first frame ``left`` times and the last frame ``right`` times along ``dim`` (time)."""
+    """Repeat the first frame ``left`` times and the last frame ``right`` times along ``dim`` (time):
+    ``(B, T, C)`` -> ``(B, left + T + right, C)`` for ``dim=1``."""
     parts = []
     if left > 0:
         parts.append(x.narrow(dim, 0, 1).expand(*[left if d == dim % x.dim() else -1 for d in range(x.dim())]))
@@ -160,7 +162,7 @@ def edge_pad(x: torch.Tensor, left: int, right: int, dim: int = 1) -> torch.Tens
 
 
 def split_outputs(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Raw network output ``[B, T, 91]`` -> (raw quaternions ``[B, T, J, 4]``, r ``[B, T, 3]`` in target heights)."""
+    """Raw network output ``(B, T, 91)`` -> (raw quaternions ``(B, T, J, 4)``, r ``(B, T, 3)`` in target heights)."""
     B, T = y.shape[:2]
     return y[..., OUT_SLICES["q"]].reshape(B, T, J, 4), y[..., OUT_SLICES["r"]]
 
@@ -168,9 +170,9 @@ def split_outputs(y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 def decode_outputs(
     y: torch.Tensor, offsets_target: torch.Tensor, origin: torch.Tensor, root_norm: str = "height"
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Network output ``[B, T, 91]`` -> (unit rotations ``[B, T, J, 4]`` with w >= 0, root ``[B, T, 3]`` cm).
+    """Network output ``(B, T, 91)`` -> (unit rotations ``(B, T, J, 4)`` with w >= 0, root ``(B, T, 3)`` cm).
 
-    offsets_target ``[B, J, 3]`` gives L(target) (``root_scale`` with ``root_norm``); origin ``[B, 3]`` is
+    offsets_target ``(B, J, 3)`` gives L(target) (``root_scale`` with ``root_norm``); origin ``(B, 3)`` is
     the source clip's ``(x0, 0, z0)``.
     """
     q_raw, r = split_outputs(y)
@@ -181,7 +183,7 @@ def decode_outputs(
 
 @torch.no_grad()
 def compute_normalisation(features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-channel mean and std over all leading dims of ``[..., C]``; each std floored per block
+    """Per-channel mean and std over all leading dims of ``(..., C)``; each std floored per block
     (``floor_std``)."""
     flat = features.reshape(-1, features.shape[-1]).double()
     mean = flat.mean(0)

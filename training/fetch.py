@@ -128,10 +128,11 @@ ORIGIN_TEXT = {
 
 
 class FetchError(RuntimeError):
-    pass
+    """A source could not be fetched or did not match its sha256."""
 
 
 def sha256_of(path: Path) -> str:
+    """Hex sha256 of a file (read in 1 MiB chunks)."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -266,6 +267,7 @@ def fetch_mirror(data_dir: Path, mirror: Path | None, entries: list[dict], quiet
 
 
 def write_sources(data_dir: Path, entries: list[dict]) -> Path:
+    """Write ``<data_dir>/SOURCES.json`` (each file's origin, sha256, licence and use); returns its path."""
     doc = {
         "$comment": "Where each training/evaluation file came from and its licence (written by `python -m training fetch`). "
                     "Mirror files have a 'path' (read in place, never copied).",
@@ -350,6 +352,7 @@ def fetch(
 
 
 def main_fetch(argv: list[str] | None = None) -> int:
+    """``python -m training fetch``; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m training fetch", description=__doc__.splitlines()[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA, help="data folder (default: <repo>/.cache/data)")
     ap.add_argument("--mirror", type=Path, default=None,

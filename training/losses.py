@@ -63,7 +63,7 @@ DEFAULT_WEIGHTS = {"cycle": 1.0, "twist": 10.0, "height": 10.0, "adversarial": 1
 
 
 def _quat_align(q1: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
-    """q2 with its sign flipped where ``q1 . q2 < 0`` (q and -q are the same rotation). ``[..., 4]``."""
+    """q2 with its sign flipped where ``q1 . q2 < 0`` (q and -q are the same rotation). ``(..., 4)``."""
     sign = torch.where((q1 * q2).sum(-1, keepdim=True) < 0, -1.0, 1.0).to(q2.dtype).detach()
     return sign * q2
 
@@ -78,10 +78,10 @@ def motion_distance(
     h: torch.Tensor,
     scale: dict | None = None,
 ) -> torch.Tensor:
-    """Per-sample distance between two motions on the same skeleton -> ``[B]``.
+    """Per-sample distance between two motions on the same skeleton -> ``(B,)``.
 
-    pos ``[B, T, J, 3]`` world positions (cm), rot ``[B, T, J, 4]`` unit local rotations, r ``[B, T, 3]``
-    root in heights, h ``[B]`` H of the skeleton (cm). The motions are compared as the network's p, q and r
+    pos ``(B, T, J, 3)`` world positions (cm), rot ``(B, T, J, 4)`` unit local rotations, r ``(B, T, 3)``
+    root in heights, h ``(B,)`` H of the skeleton (cm). The motions are compared as the network's p, q and r
     features (p: root-relative positions in the root frame; q sign-aligned): the sum over the three blocks of
     the mean squared difference per channel.
     - ``scale=None``: p is divided by H, q and r are used as they are (all in "heights");
@@ -102,7 +102,7 @@ def motion_distance(
 
 
 def distance_scale(std: torch.Tensor, floor: float = 0.1) -> dict:
-    """Per-channel scales for ``motion_distance`` from the input normalisation std ``[223]``: the p, q and r
+    """Per-channel scales for ``motion_distance`` from the input normalisation std ``(223,)``: the p, q and r
     blocks, each channel's std clamped from below to ``floor`` times the block's median std (a channel that
     barely varies in the data must not dominate the loss). -> ``{"p": [J, 3], "q": [J, 4], "r": [3]}``."""
     from .features import SLICES
@@ -116,7 +116,7 @@ def distance_scale(std: torch.Tensor, floor: float = 0.1) -> dict:
 
 
 def cycle_loss(pos_a, rot_a, r_a, pos_cyc, rot_cyc, r_cyc, h_a, scale: dict | None = None) -> torch.Tensor:
-    """L_c (Eq. 7): A -> B -> A' against A, batch mean of ``motion_distance``."""
+    """L_c (Eq. 7): A -> B -> A' against A, batch mean of ``motion_distance`` (same arguments, ``(B, T, ...)``)."""
     return motion_distance(pos_a, rot_a, r_a, pos_cyc, rot_cyc, r_cyc, h_a, scale).mean()
 
 
@@ -126,7 +126,7 @@ def cycle_loss(pos_a, rot_a, r_a, pos_cyc, rot_cyc, r_cyc, h_a, scale: dict | No
 def twist_angles(rotations: torch.Tensor) -> torch.Tensor:
     """Twist angle about each non-root joint's bone axis (``skeleton.TWIST_AXES``).
 
-    rotations ``[..., J, 4]`` unit local -> ``[..., J - 1]`` radians in [0, pi].
+    rotations ``(..., J, 4)`` unit local -> ``(..., J - 1)`` radians in [0, pi].
     """
     axes = TWIST_AXES.to(rotations.device, rotations.dtype)[1:]
     return qtwist_angle(rotations[..., 1:, :], axes)
@@ -135,7 +135,7 @@ def twist_angles(rotations: torch.Tensor) -> torch.Tensor:
 def twist_loss(rotations: torch.Tensor, alpha_deg: float = 100.0) -> torch.Tensor:
     """L_t (Eq. 8): mean over frames and non-root joints of ``max(0, twist - alpha)^2`` (radians^2).
 
-    rotations ``[B, T, J, 4]`` unit (or a list/tuple of such tensors: the mean of their losses).
+    rotations ``(B, T, J, 4)`` unit (or a list/tuple of such tensors: the mean of their losses).
     """
     if isinstance(rotations, (list, tuple)):
         return sum(twist_loss(r, alpha_deg) for r in rotations) / len(rotations)
@@ -151,8 +151,8 @@ def displacement_features(
 ):
     """Normalised frame-to-frame displacement magnitudes (Eq. 11, 12, 18).
 
-    positions ``[B, T, J, 3]`` world (cm), offsets ``[B, J, 3]`` -> (joints ``[B, T-1, J-1]``: the magnitude of
-    the change of each non-root joint's root-relative position divided by H, root ``[B, T-1]``: the magnitude
+    positions ``(B, T, J, 3)`` world (cm), offsets ``(B, J, 3)`` -> (joints ``(B, T-1, J-1)``: the magnitude of
+    the change of each non-root joint's root-relative position divided by H, root ``(B, T-1)``: the magnitude
     of the root's world displacement divided by L = ``root_scale(offsets, root_norm)``), both multiplied by
     ``per_second``.
     """
@@ -180,8 +180,8 @@ def height_loss(
     root_norm: str = "height",
 ) -> torch.Tensor:
     """L_h (Eq. 9-17): smooth-L1 between A's and B's height-normalised joint displacement magnitudes plus
-    ``lambda_g`` times the same on the root (in L, ``root_norm``). pos ``[B, T, J, 3]`` world cm (same T),
-    offsets ``[B, J, 3]``."""
+    ``lambda_g`` times the same on the root (in L, ``root_norm``). pos ``(B, T, J, 3)`` world cm (same T),
+    offsets ``(B, J, 3)``."""
     ja, ra = displacement_features(pos_a, offsets_a, per_second, root_norm)
     jb, rb = displacement_features(pos_b, offsets_b, per_second, root_norm)
     return F.smooth_l1_loss(jb, ja, beta=beta) + lambda_g * F.smooth_l1_loss(rb, ra, beta=beta)
@@ -190,7 +190,7 @@ def height_loss(
 def disc_features(
     positions: torch.Tensor, offsets: torch.Tensor, per_second: float = 1.0, root_norm: str = "height"
 ) -> torch.Tensor:
-    """Discriminator input per frame ``[B, T-1, 43]``: joint displacements (21) and root displacement (1) as in
+    """Discriminator input per frame ``(B, T-1, 43)``: joint displacements (21) and root displacement (1) as in
     ``displacement_features``, then the bone lengths in metres (21, the same every frame)."""
     dj, dr = displacement_features(positions, offsets, per_second, root_norm)
     bl = (bone_lengths(offsets) / 100.0)[:, None, :].expand(-1, dj.shape[1], -1)
@@ -208,7 +208,7 @@ def lsgan_discriminator_loss(
 ) -> torch.Tensor:
     """Least-squares GAN discriminator loss ``0.5 (mean (D(real) - real_label)^2 + mean D(fake)^2)``.
 
-    Scores ``[B, T]``; ``fake_mask`` ``[B_fake]`` bool selects the fakes that count (None: all). With no
+    Scores ``(B, T)``; ``fake_mask`` ``(B_fake,)`` bool selects the fakes that count (None: all). With no
     fake counted, only the real term is used. ``real_label < 1`` is one-sided label smoothing.
     """
     loss = ((real_scores - real_label) ** 2).mean()
@@ -223,14 +223,14 @@ def lsgan_discriminator_loss(
 
 
 def lsgan_generator_loss(fake_scores: torch.Tensor) -> torch.Tensor:
-    """Per-sample LSGAN generator loss ``mean_t (D(fake) - 1)^2``: ``[B, T]`` -> ``[B]``."""
+    """Per-sample LSGAN generator loss ``mean_t (D(fake) - 1)^2``: ``(B, T)`` -> ``(B,)``."""
     return ((fake_scores - 1.0) ** 2).mean(-1)
 
 
 def adversarial_loss(adv: torch.Tensor, recon: torch.Tensor, same: torch.Tensor) -> torch.Tensor:
     """L_a (Eq. 21): per pair, the reconstruction loss when B = A, else the LSGAN generator loss; batch mean.
 
-    adv ``[B]`` (values where ``same`` is True are ignored), recon ``[B]``, same ``[B]`` bool.
+    adv ``(B,)`` (values where ``same`` is True are ignored), recon ``(B,)``, same ``(B,)`` bool.
     """
     return torch.where(same, recon, adv).mean()
 
@@ -239,7 +239,7 @@ def adversarial_loss(adv: torch.Tensor, recon: torch.Tensor, same: torch.Tensor)
 
 
 def quat_norm_loss(raw_quats: torch.Tensor) -> torch.Tensor:
-    """L_r (Eq. 22): mean of ``(|q| - 1)^2`` over the raw (un-normalised) output quaternions ``[..., 4]``
+    """L_r (Eq. 22): mean of ``(|q| - 1)^2`` over the raw (un-normalised) output quaternions ``(..., 4)``
     (or a list/tuple of such tensors: the mean of their losses)."""
     if isinstance(raw_quats, (list, tuple)):
         return sum(quat_norm_loss(q) for q in raw_quats) / len(raw_quats)
@@ -247,12 +247,12 @@ def quat_norm_loss(raw_quats: torch.Tensor) -> torch.Tensor:
 
 
 def yaw_difference(root_rot_a: torch.Tensor, root_rot_b: torch.Tensor) -> torch.Tensor:
-    """Heading of B minus heading of A, wrapped to (-pi, pi]. ``[..., 4]`` root rotations -> ``[...]``."""
+    """Heading of B minus heading of A, wrapped to (-pi, pi]. ``(..., 4)`` root rotations -> ``(...)``."""
     return wrap_angle(qyaw(root_rot_b) - qyaw(root_rot_a))
 
 
 def orientation_loss(root_rot_a: torch.Tensor, root_rot_b: torch.Tensor, beta: float = 1.0) -> torch.Tensor:
-    """L_o (Eq. 23): smooth-L1 of the wrapped yaw difference of the root rotations ``[..., 4]`` (radians)."""
+    """L_o (Eq. 23): smooth-L1 of the wrapped yaw difference of the root rotations ``(..., 4)`` (radians)."""
     d = yaw_difference(root_rot_a, root_rot_b)
     return F.smooth_l1_loss(d, torch.zeros_like(d), beta=beta)
 
@@ -276,16 +276,16 @@ def contact_losses(
 ) -> dict:
     """The three contact terms (module doc) -> ``{name: scalar}``.
 
-    pos_a ``[B, T, J, 3]`` the source (cm), pos_b the output on offsets_b (same T), offsets ``[B, J, 3]``,
-    contacts ``[B, T, 4]`` bool (the source's, for LeftFoot, LeftToeBase, RightFoot, RightToeBase), floor_a
-    ``[B]`` the source clip's floor y (cm). The target floor is ``floor_a * k`` with
+    pos_a ``(B, T, J, 3)`` the source (cm), pos_b the output on offsets_b (same T), offsets ``(B, J, 3)``,
+    contacts ``(B, T, 4)`` bool (the source's, for LeftFoot, LeftToeBase, RightFoot, RightToeBase), floor_a
+    ``(B,)`` the source clip's floor y (cm). The target floor is ``floor_a * k`` with
     ``k = hip_height(B) / hip_height(A)``; speeds are central differences (one-sided at the window ends).
     """
     feet = list(FOOT_INDICES)
-    k = (hip_height(offsets_b) / hip_height(offsets_a))[:, None, None]  # [B, 1, 1]
+    k = (hip_height(offsets_b) / hip_height(offsets_a))[:, None, None]  # (B, 1, 1)
     h_b = height(offsets_b)[:, None, None]
     fa = pos_a[:, :, feet, :]
-    fb = pos_b[:, :, feet, :]  # [B, T, 4, 3]
+    fb = pos_b[:, :, feet, :]  # (B, T, 4, 3)
     floor_b = floor_a[:, None, None] * k
     # horizontal speed of the output's feet, central differences like metrics.joint_speed
     T = fb.shape[1]
@@ -293,7 +293,7 @@ def contact_losses(
     lo, hi = (i - 1).clamp_min(0), (i + 1).clamp_max(T - 1)
     d = fb[:, hi][..., [0, 2]] - fb[:, lo][..., [0, 2]]
     steps = (hi - lo).clamp_min(1).to(fb.dtype)[None, :, None]
-    speed = _norm(d) / steps * per_second / h_b  # [B, T, 4] heights/s
+    speed = _norm(d) / steps * per_second / h_b  # (B, T, 4) heights/s
     m = contacts.to(fb.dtype)
     n = m.sum().clamp_min(1.0)
     vel = (speed * m).sum() / n

@@ -1,8 +1,8 @@
 """The evaluation protocol of DESIGN.md, numpy float64 (the same definitions as src/metrics in TypeScript;
 tests/fixtures/shared_vectors.json pins the numbers both suites must reproduce).
 
-All functions take canonical clips: rotations ``[F, 22, 4]`` (local, root global), root ``[F, 3]`` cm, offsets
-``[22, 3]`` cm (the root row is ignored), world positions ``[F, 22, 3]`` cm, Y up.
+All functions take canonical clips: rotations ``(F, 22, 4)`` (local, root global), root ``(F, 3)`` cm, offsets
+``(22, 3)`` cm (the root row is ignored), world positions ``(F, 22, 3)`` cm, Y up.
 
 Definitions
 - H(s) and the hip height are training/geometry/height.py's (``height_np``, ``hip_height_np``): the sum of the
@@ -18,7 +18,7 @@ Definitions
   non-overlapping SHORT_WINDOW-frame windows (each aligned at its own first frame; a shorter tail window is kept if
   it has >= SHORT_MIN_TAIL frames, else dropped; a shorter clip is one window), averaged over windows.
   ``long``: the whole clip as one window.
-- Foot contact (``foot_contacts``, ``[F, 4]``) of each foot joint (LeftFoot, LeftToeBase, RightFoot,
+- Foot contact (``foot_contacts``, ``(F, 4)``) of each foot joint (LeftFoot, LeftToeBase, RightFoot,
   RightToeBase) at frame t: speed (central difference ``||p[t + 1] - p[t - 1]|| * fps / 2``, one-sided at the
   ends) divided by H(source) below ``CONTACT_SPEED`` per second, and height above the clip's floor for that
   joint (the FLOOR_PERCENTILE q of its y over the clip: sorted, index ``floor(q (F - 1))``) below
@@ -35,7 +35,7 @@ Definitions
   fraction of the source's (joint, t) contacts where the output's joint is more than 1 cm
   (BELOW_FLOOR_TOLERANCE_CM) below the target floor; ``contactHeightErrCm``, the mean ``|y_out - floor_target|``
   over those contacts minus ``k`` times the source's mean ``|y_src - floor_source|`` over the same contacts.
-- ``knee_angles(positions)`` ``[F, 2]`` degrees (left, right): the angle at the knee (Leg) between knee -> hip
+- ``knee_angles(positions)`` ``(F, 2)`` degrees (left, right): the angle at the knee (Leg) between knee -> hip
   (UpLeg) and knee -> ankle (Foot), 180 = straight; ``knee_pop``: the largest ``|angle[t] - angle[t - 1]|`` over
   both knees (degrees), reported against the source's own.
 - ``uniform_scale_error``: ``sqrt(mean over frames and joints ||p - p_exact||^2) / H(target)`` where the exact
@@ -88,7 +88,7 @@ __all__ = [
 
 
 def origin_of(root) -> np.ndarray:
-    """``(x0, 0, z0)``: the first frame's horizontal root."""
+    """``(x0, 0, z0)`` cm, the first frame's horizontal root, of a root path ``(F, 3)`` cm -> ``(3,)``."""
     r = np.asarray(root, dtype=np.float64)
     return np.array([r[0, 0], 0.0, r[0, 2]]) if len(r) else np.zeros(3)
 
@@ -100,7 +100,8 @@ def _scale_root(root, k: float) -> np.ndarray:
 
 
 def copy_retarget(rotations, root, offsets_source, offsets_target):
-    """The reference retarget: ``(rotations, root)`` on the target (see the module doc)."""
+    """The reference retarget (see the module doc): rotations ``(F, 22, 4)``, root ``(F, 3)`` cm, offsets
+    ``(22, 3)`` cm -> ``(rotations (F, 22, 4), root (F, 3) cm)`` on the target, float64."""
     k = hip_height_np(offsets_target) / hip_height_np(offsets_source)
     if not (np.isfinite(k) and k > 0):
         raise ValueError("copy_retarget: a skeleton has no positive hip height")
@@ -108,7 +109,8 @@ def copy_retarget(rotations, root, offsets_source, offsets_target):
 
 
 def scaled_exact(rotations, root, offsets, s: float):
-    """The exact answer for the target ``s * offsets``: ``(rotations, root, s * offsets)``."""
+    """The exact answer for the target ``s * offsets``: ``(rotations (F, 22, 4), root (F, 3) cm, s * offsets
+    (22, 3) cm)``, float64."""
     return np.array(rotations, dtype=np.float64, copy=True), _scale_root(root, s), np.asarray(offsets, np.float64) * s
 
 
@@ -124,7 +126,8 @@ def _windows(F: int, window: int | None) -> list[tuple[int, int]]:
 
 
 def mse_h(positions, positions_ref, H: float, window: int | None = None) -> float:
-    """MSE_h (see the module doc); ``window=None``: long (the whole clip)."""
+    """MSE_h (see the module doc) in cm: positions and positions_ref ``(F, J, 3)`` cm, H cm; ``window=None``: long
+    (the whole clip)."""
     p = np.asarray(positions, dtype=np.float64)
     r = np.asarray(positions_ref, dtype=np.float64)
     if p.shape != r.shape:
@@ -137,11 +140,12 @@ def mse_h(positions, positions_ref, H: float, window: int | None = None) -> floa
 
 
 def mse_h_short(positions, positions_ref, H: float, window: int = SHORT_WINDOW) -> float:
+    """MSE_h short: ``mse_h`` on consecutive SHORT_WINDOW-frame windows (cm); positions ``(F, 22, 3)`` cm, H cm."""
     return mse_h(positions, positions_ref, H, window)
 
 
 def joint_speed(positions, fps: float, horizontal: bool = False) -> np.ndarray:
-    """Speed ``[F, ...]`` (cm/s) by central differences, one-sided at the ends (0 for a single frame)."""
+    """Speed ``(F, ...)`` (cm/s) by central differences, one-sided at the ends (0 for a single frame)."""
     p = np.asarray(positions, dtype=np.float64)
     F = p.shape[0]
     if F < 2:
@@ -163,7 +167,7 @@ def _floor(y: np.ndarray) -> np.ndarray:
 
 
 def foot_contacts(positions, fps: float, H: float, speed: float = CONTACT_SPEED, height_frac: float = CONTACT_HEIGHT):
-    """Contacts ``[F, 4]`` bool of LeftFoot, LeftToeBase, RightFoot, RightToeBase (see the module doc)."""
+    """Contacts ``(F, 4)`` bool of LeftFoot, LeftToeBase, RightFoot, RightToeBase (see the module doc)."""
     p = np.asarray(positions, dtype=np.float64)[:, FOOT_INDICES]
     if p.shape[0] == 0:
         return np.zeros((0, len(FOOT_INDICES)), dtype=bool)
@@ -173,7 +177,9 @@ def foot_contacts(positions, fps: float, H: float, speed: float = CONTACT_SPEED,
 
 
 def foot_skate(positions_target, contacts_source, fps: float, H_target: float) -> dict:
-    """Mean horizontal speed of the target's foot joints where the source's same joint is in contact."""
+    """Mean horizontal speed of the target's foot joints where the source's same joint is in contact:
+    positions_target ``(F, 22, 3)`` cm, contacts_source ``(F, 4)`` bool -> ``{cmPerSecond, heightsPerSecond,
+    contactFrames}``."""
     p = np.asarray(positions_target, dtype=np.float64)[:, FOOT_INDICES]
     c = np.asarray(contacts_source, dtype=bool)
     hs = joint_speed(p, fps, horizontal=True)
@@ -183,7 +189,7 @@ def foot_skate(positions_target, contacts_source, fps: float, H_target: float) -
 
 
 def floor_height(positions) -> float:
-    """A clip's floor (cm): FLOOR_PERCENTILE of the per-frame lowest foot or toe joint y; positions ``[F, 22, 3]``."""
+    """A clip's floor (cm): FLOOR_PERCENTILE of the per-frame lowest foot or toe joint y; positions ``(F, 22, 3)``."""
     p = np.asarray(positions, dtype=np.float64)
     if p.shape[0] == 0:
         return 0.0
@@ -198,8 +204,8 @@ def target_floor(source_positions, hip_ratio: float) -> float:
 def contact_metrics(positions_out, positions_source, contacts_source, hip_ratio: float) -> dict:
     """Foot penetration (mean, max; cm), below-floor fraction and contact height error (cm) of an output.
 
-    ``positions_out`` ``[F, 22, 3]`` cm on the target, ``positions_source`` ``[F, 22, 3]`` cm, ``contacts_source``
-    ``[F, 4]`` (foot_contacts of the source), ``hip_ratio`` = hip_height(target) / hip_height(source).
+    ``positions_out`` ``(F, 22, 3)`` cm on the target, ``positions_source`` ``(F, 22, 3)`` cm, ``contacts_source``
+    ``(F, 4)`` (foot_contacts of the source), ``hip_ratio`` = hip_height(target) / hip_height(source).
     """
     p = np.asarray(positions_out, dtype=np.float64)
     s = np.asarray(positions_source, dtype=np.float64)
@@ -224,7 +230,7 @@ def contact_metrics(positions_out, positions_source, contacts_source, hip_ratio:
 
 
 def knee_angles(positions) -> np.ndarray:
-    """Knee angles ``[F, 2]`` (left, right) in degrees: at the knee, between knee -> hip and knee -> ankle."""
+    """Knee angles ``(F, 2)`` (left, right) in degrees: at the knee, between knee -> hip and knee -> ankle."""
     p = np.asarray(positions, dtype=np.float64)
     out = []
     for chain in LEG_CHAINS:
@@ -235,27 +241,32 @@ def knee_angles(positions) -> np.ndarray:
 
 
 def knee_pop(positions) -> float:
-    """The largest frame-to-frame change of either knee angle (degrees); 0 below two frames."""
+    """The largest frame-to-frame change of either knee angle (degrees) of positions ``(F, 22, 3)``; 0 below two
+    frames."""
     a = knee_angles(positions)
     return float(np.abs(np.diff(a, axis=0)).max()) if a.shape[0] > 1 else 0.0
 
 
 def uniform_scale_error(positions, positions_exact, H_target: float) -> float:
+    """``rms_error`` of a retarget onto ``s * offsets`` against the exact answer, in target heights."""
     return rms_error(positions, positions_exact, H_target)
 
 
 def rms_error(positions, positions_ref, H: float) -> float:
+    """``sqrt(mean over frames and joints ||p - p_ref||^2) / H``: positions ``(F, J, 3)`` cm, H cm -> heights."""
     p = np.asarray(positions, dtype=np.float64)
     r = np.asarray(positions_ref, dtype=np.float64)
     return float(np.sqrt(np.mean(np.sum((p - r) ** 2, axis=-1))) / H)
 
 
 def cycle_error(positions_cycle, positions_source, H_source: float) -> float:
-    """``sqrt(mean ||p_cycle - p_A||^2) / H(A)``."""
+    """``sqrt(mean ||p_cycle - p_A||^2) / H(A)`` (heights): positions ``(F, 22, 3)`` cm, H_source cm."""
     return rms_error(positions_cycle, positions_source, H_source)
 
 
 def mean_acceleration(positions, fps: float, H: float) -> float:
+    """``mean ||p[t + 1] - 2 p[t] + p[t - 1]|| * fps^2 / H`` (heights/s^2) of positions ``(F, J, 3)`` cm; NaN below
+    three frames."""
     p = np.asarray(positions, dtype=np.float64)
     if p.shape[0] < 3:
         return float("nan")
@@ -264,12 +275,13 @@ def mean_acceleration(positions, fps: float, H: float) -> float:
 
 
 def smoothness(positions_out, H_out: float, positions_src, H_src: float, fps: float) -> float:
+    """``mean_acceleration`` of the output over that of the source (1 = as smooth), positions ``(F, 22, 3)`` cm."""
     src = mean_acceleration(positions_src, fps, H_src)
     return mean_acceleration(positions_out, fps, H_out) / src if src > 0 else float("nan")
 
 
 def input_features(rotations, root, offsets_source, offsets_target, origin=None, root_norm: str = "height") -> np.ndarray:
-    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``[F, 223]``; r is in
+    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``(F, 223)``; r is in
     ``root_scale(offsets_source, root_norm)``.
 
     An independent implementation of training/features.py ``build_features`` (tests assert they agree).
@@ -320,7 +332,7 @@ def definitions() -> dict:
 
 
 def nan_to_none(x):
-    """JSON-friendly copy (NaN/inf -> None)."""
+    """JSON-friendly copy of nested dicts/lists of numbers (NaN/inf -> None, numpy scalars -> Python)."""
     if isinstance(x, dict):
         return {k: nan_to_none(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

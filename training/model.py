@@ -7,13 +7,13 @@ an input of ``T + receptive_field - 1`` frames gives ``T`` outputs, and each res
 output frames, symmetrically (centred model) or from the right (causal model, ablation A5: output t sees only
 frames <= t).
 
-Generator: dilations (3, 9, 27) -> receptive field 81 (40 frames each side). Input ``[N, T + 80, 223]`` (NTC,
-normalised, edge-padded) -> ``[N, T, 91]`` (raw q^B then r^B). Optional ``input_skip`` (a project addition,
+Generator: dilations (3, 9, 27) -> receptive field 81 (40 frames each side). Input ``(N, T + 80, 223)`` (NTC,
+normalised, edge-padded) -> ``(N, T, 91)`` (raw q^B then r^B). Optional ``input_skip`` (a project addition,
 off in the paper config): the source's q and r (de-normalised from the centre input frames) are added to the
 output, so the network learns a correction of the copy retarget.
 
 Discriminator: dilations (2, 4, 8) -> receptive field 31 (ablation A4: (3, 9, 27) -> 81), input
-``[N, T + rf - 1, F]`` (NTC) -> per-frame LSGAN scores ``[N, T]``.
+``(N, T + rf - 1, F)`` (NTC) -> per-frame LSGAN scores ``(N, T)``.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ def receptive_field(dilations, kernel_size: int = 3) -> int:
 
 
 class ConvUnit(nn.Module):
-    """Conv1d (valid) -> BatchNorm1d -> LeakyReLU -> Dropout. Input/output ``[N, C, T]``."""
+    """Conv1d (valid) -> BatchNorm1d -> LeakyReLU -> Dropout. Input/output ``(N, C, T)``."""
 
     def __init__(self, cin: int, cout: int, kernel_size: int, dilation: int, dropout: float, slope: float):
         super().__init__()
@@ -66,13 +66,17 @@ class ConvUnit(nn.Module):
 
     @property
     def shrink(self) -> int:
+        """Frames a valid convolution removes: ``(kernel_size - 1) * dilation``."""
         return (self.conv.kernel_size[0] - 1) * self.conv.dilation[0]
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """``(N, C_in, T)`` -> ``(N, C_out, T - shrink)``."""
         return self.drop(self.act(self.bn(self.conv(x))))
 
 
 class ResBlock(nn.Module):
+    """Dilated ConvUnit -> pointwise ConvUnit, plus the input sliced to the output frames (centred or causal)."""
+
     def __init__(self, width: int, dilation: int, kernel_size: int, dropout: float, slope: float, causal: bool):
         super().__init__()
         self.dilated = ConvUnit(width, width, kernel_size, dilation, dropout, slope)
@@ -80,6 +84,7 @@ class ResBlock(nn.Module):
         self.causal = causal
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """``(N, C, T)`` -> ``(N, C, T - shrink)``."""
         s = self.dilated.shrink
         if self.causal:
             res = x[:, :, s:]
@@ -89,7 +94,7 @@ class ResBlock(nn.Module):
 
 
 class TemporalConvNet(nn.Module):
-    """Generic TDCN on ``[N, C_in, T_in]`` -> ``[N, C_out, T_in - receptive_field + 1]``."""
+    """Generic TDCN on ``(N, C_in, T_in)`` -> ``(N, C_out, T_in - receptive_field + 1)``."""
 
     def __init__(
         self,
@@ -112,6 +117,7 @@ class TemporalConvNet(nn.Module):
         self.head = nn.Conv1d(width, out_channels, 1)
 
     def receptive_field(self) -> int:
+        """Input frames one output frame sees (81 for the generator)."""
         return receptive_field(self.dilations, self.kernel_size)
 
     @property
@@ -127,6 +133,7 @@ class TemporalConvNet(nn.Module):
         return 0 if self.causal else (rf - 1) // 2
 
     def forward_nct(self, x: torch.Tensor) -> torch.Tensor:
+        """``(N, C_in, T_in)`` -> ``(N, C_out, T_in - receptive_field + 1)``."""
         x = self.expand(x)
         for b in self.blocks:
             x = b(x)
@@ -134,7 +141,7 @@ class TemporalConvNet(nn.Module):
 
 
 class Generator(TemporalConvNet):
-    """The retargeting generator. ``forward``: ``[N, T + 80, 223]`` (normalised) -> ``[N, T, 91]`` (raw)."""
+    """The retargeting generator. ``forward``: ``(N, T + 80, 223)`` (normalised) -> ``(N, T, 91)`` (raw)."""
 
     def __init__(
         self,
@@ -159,10 +166,13 @@ class Generator(TemporalConvNet):
             nn.init.zeros_(self.head.bias)
 
     def set_normalisation(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Store the input normalisation, mean and std ``(223,)``, with the weights."""
         self.in_mean.copy_(torch.as_tensor(mean, dtype=torch.float32))
         self.in_std.copy_(torch.as_tensor(std, dtype=torch.float32))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """``(N, T + pad_left + pad_right, 223)`` normalised -> ``(N, T, 91)`` raw q^B (unnormalised quaternions)
+        and r^B (in L(target))."""
         y = self.forward_nct(x.transpose(1, 2)).transpose(1, 2)
         if self.input_skip:
             # the centre (causal: last) frames, with constant slice bounds
@@ -174,7 +184,7 @@ class Generator(TemporalConvNet):
 
 
 class Discriminator(TemporalConvNet):
-    """Patch discriminator: ``[N, T + rf - 1, 43]`` -> scores ``[N, T]`` (LSGAN, real -> 1)."""
+    """Patch discriminator: ``(N, T + rf - 1, 43)`` -> scores ``(N, T)`` (LSGAN, real -> 1)."""
 
     def __init__(
         self,
@@ -202,6 +212,7 @@ class Discriminator(TemporalConvNet):
         return self
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """``(N, T + rf - 1, 43)`` -> per-frame scores ``(N, T)``."""
         return self.forward_nct(x.transpose(1, 2))[:, 0, :]
 
 
@@ -209,6 +220,7 @@ class Discriminator(TemporalConvNet):
 
 
 def build_generator(config: dict) -> Generator:
+    """The generator of a config's ``model`` section (width, dropout, leaky_slope, causal, input_skip)."""
     m = config.get("model", {})
     return Generator(
         width=int(m.get("width", 1024)),
@@ -220,6 +232,8 @@ def build_generator(config: dict) -> Generator:
 
 
 def build_discriminator(config: dict) -> Discriminator:
+    """The discriminator of a config's ``model`` section (disc_width, disc_receptive_field, disc_dropout,
+    disc_spectral_norm)."""
     m = config.get("model", {})
     d = Discriminator(
         width=int(m.get("disc_width", 256)),
@@ -268,7 +282,7 @@ def load_generator(checkpoint_path: str | Path, map_location: str = "cpu"):
 
     Returns ``(generator, config, normalisation)``: the Generator in eval mode (BatchNorm not folded; call
     ``export_generator`` for the export graph), the training config dict, and
-    ``{"mean": float32 [223] numpy, "std": float32 [223] numpy}``. Extra useful attributes on the generator:
+    ``{"mean": float32 (223,) numpy, "std": float32 (223,) numpy}``. Extra useful attributes on the generator:
     ``receptive_field()``, ``pad_left``, ``pad_right``, ``causal``; the checkpoint step is in
     ``config["_checkpoint"]["step"]``.
     """
@@ -289,4 +303,5 @@ def load_generator(checkpoint_path: str | Path, map_location: str = "cpu"):
 
 
 def count_parameters(model: nn.Module) -> int:
+    """The number of trainable parameters."""
     return sum(p.numel() for p in model.parameters())

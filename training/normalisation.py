@@ -29,7 +29,7 @@ CLIP_BLOCKS = ("p", "s")
 
 def raw_std(stored) -> np.ndarray:
     """The std of a normalisation stored by the rule before the floor (std < 1e-6 stored as exactly 1) with
-    those channels back at 0, float64 ``[C]``. A std that is exactly 1.0 is taken as that mark."""
+    those channels back at 0, float64 ``(C,)``. A std that is exactly 1.0 is taken as that mark."""
     std = np.asarray(stored, np.float64).copy()
     std[std == 1.0] = 0.0
     return std
@@ -37,9 +37,9 @@ def raw_std(stored) -> np.ndarray:
 
 def floor_std(std, blocks=INPUT_BLOCKS, fraction: float = STD_FLOOR_FRACTION,
               typical_min: float = STD_TYPICAL_MIN) -> np.ndarray:
-    """Per-channel std ``[C]`` floored per block: ``max(std, fraction * typical)`` with ``typical`` the median
+    """Per-channel std ``(C,)`` floored per block: ``max(std, fraction * typical)`` with ``typical`` the median
     std of the block's channels whose std is at least ``typical_min`` times the block's largest (a block with
-    no varying channel gets 1). Idempotent. -> float64 ``[C]``, every entry > 0."""
+    no varying channel gets 1). Idempotent. -> float64 ``(C,)``, every entry > 0."""
     std = np.asarray(std, np.float64)
     out = std.copy()
     o = 0
@@ -54,7 +54,7 @@ def floor_std(std, blocks=INPUT_BLOCKS, fraction: float = STD_FLOOR_FRACTION,
 
 
 def clip_limits(blocks=INPUT_BLOCKS, clipped=CLIP_BLOCKS, limit: float = CLIP_LIMIT) -> np.ndarray:
-    """Per-channel clamp limits ``[C]`` of the normalised input: ``limit`` on the clipped blocks, inf elsewhere."""
+    """Per-channel clamp limits ``(C,)`` of the normalised input: ``limit`` on the clipped blocks, inf elsewhere."""
     out, o = [], 0
     for name, n in blocks:
         out += [limit if name in clipped else np.inf] * n

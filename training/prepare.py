@@ -15,7 +15,7 @@ For each BVH file:
    changed format); nothing of the check goes into the output;
 3. the clip is resampled to the model fps (slerp rotations, linear root; training/resample.py), the
    quaternions are normalised and standardised to w >= 0, and `<out>/<stem>.npz` is written
-   (rotations [F, 22, 4] float32, root [F, 3] float32, offsets [22, 3] float32, fps, source);
+   (rotations (F, 22, 4) float32, root (F, 3) float32, offsets (22, 3) float32, fps, source);
 4. `<out>/index.json` gets the per-file report.
 
 Without FILES the files come from `<data>/SOURCES.json` (written by `fetch`): the training files go to
@@ -56,7 +56,7 @@ TRANSLATION_STILL_CM = 1e-4
 
 
 class PrepareError(RuntimeError):
-    pass
+    """A file could not be prepared (the canonicaliser failed, or its clip does not reproduce the file)."""
 
 
 def canonical_skeleton() -> dict:
@@ -83,7 +83,8 @@ def canonical_command(repo: Path = REPO) -> list[str]:
 
 
 def run_canonical(bvh_path: Path, out_json: Path, units: str | None = None, timeout: float = 900.0) -> dict:
-    """Run the TypeScript `canonical` command on one file and return its JSON."""
+    """Run the TypeScript `canonical` command on one file and return the canonical clip file it wrote
+    (docs/ARCHITECTURE.md, "The canonical clip file")."""
     cmd = canonical_command() + [str(bvh_path), "--out", str(out_json)]
     if units:
         cmd += ["--units", units]
@@ -113,7 +114,9 @@ def _arr(doc: dict, key: str, shape: tuple) -> np.ndarray:
 
 
 def canonical_arrays(doc: dict) -> dict:
-    """The canonical JSON's flat arrays as numpy arrays."""
+    """The canonical clip file's flat arrays as float64 numpy arrays: ``offsets (J, 3)`` cm, ``rotations
+    (F, J, 4)``, ``root (F, 3)`` cm, ``filePositions (F, J, 3)`` cm (None when absent), with ``joints``,
+    ``parents`` ``(J,)`` and ``frames`` F."""
     joints = doc["joints"]
     J = len(joints)
     F = int(doc["frames"])
@@ -204,7 +207,8 @@ def check_against_file(doc: dict, bvh) -> dict:
 
 def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | None = None,
                  canonical_fn=run_canonical, tolerance: float = TOLERANCE_CM) -> dict:
-    """Prepare one BVH file; returns its index.json entry. Raises PrepareError/BvhError on failure."""
+    """Prepare one BVH file into ``out_dir/<stem>.npz`` at ``fps``; returns its index.json entry (the boundary
+    check's errors in cm). Raises PrepareError/BvhError on failure."""
     bvh_path = Path(bvh_path)
     out_dir = Path(out_dir)
     t0 = time.time()
@@ -290,6 +294,7 @@ def _load_index(path: Path) -> dict:
 
 
 def main_prepare(argv: list[str] | None = None) -> int:
+    """``python -m training prepare``; returns the exit status (0 when at least one file was prepared)."""
     ap = argparse.ArgumentParser(
         prog="python -m training prepare",
         description="BVH files -> canonical clips at the model fps (npz + index.json), checked against the file's own FK.",

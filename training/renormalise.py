@@ -158,6 +158,7 @@ def _card_with_section(text: str, old: np.ndarray, new: np.ndarray, changed: lis
 
 
 def main_renormalise(argv: list[str] | None = None) -> int:
+    """``python -m training renormalise``; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m training renormalise",
                                  description="apply the input-normalisation rule to exported bundles (no retraining)")
     ap.add_argument("bundles", nargs="*", type=Path, default=[DEFAULT_BUNDLE], help="bundle folders (default: public/models/default)")

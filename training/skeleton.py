@@ -33,14 +33,14 @@ def children(j: int) -> list[int]:
     return [c for c in range(NUM_JOINTS) if PARENTS[c] == j]
 
 
-# Canonical T-pose direction of each joint's offset from its parent ([J, 3], root row zero).
+# Canonical T-pose direction of each joint's offset from its parent, (J, 3) unit vectors (root row zero).
 BONE_DIRECTIONS: torch.Tensor = torch.tensor(
     [d if d is not None else [0.0, 0.0, 0.0] for d in CANONICAL["boneDirections"]], dtype=torch.float32
 )
 
 
 def _twist_axes() -> torch.Tensor:
-    """The bone axis of each joint's own segment in its (canonical T-pose) local frame, ``[J, 3]``.
+    """The bone axis of each joint's own segment in its (canonical T-pose) local frame, ``(J, 3)``.
 
     A joint with children: the direction of its first child's offset (Spine2 -> Neck). A leaf: its
     ``leafDirections`` entry. The root's row is zero (its rotation is global and has no twist limit).
@@ -63,5 +63,5 @@ TWIST_AXES: torch.Tensor = _twist_axes()
 
 
 def bone_lengths(offsets: torch.Tensor) -> torch.Tensor:
-    """Lengths of the non-root offsets. ``[..., J, 3]`` -> ``[..., J - 1]`` (cm)."""
+    """Lengths of the non-root offsets. ``(..., J, 3)`` -> ``(..., J - 1)`` (cm)."""
     return offsets[..., 1:, :].norm(dim=-1)

@@ -355,6 +355,8 @@ class Trainer:
 
     # --------------------------------------------------------------------------------------------------- step
     def train_step(self, batch: dict) -> dict:
+        """One generator step and (every ``adversarial.disc_every`` steps) one discriminator step on ``batch``
+        (``MotionDataset.sample_batch``); returns the log record (every loss term, ``disc`` and the scores)."""
         self.G_train.train()
         self.D.train()
         clip = float(self.cfg["optim"].get("grad_clip", 0.0) or 0.0)
@@ -391,6 +393,7 @@ class Trainer:
 
     @torch.no_grad()
     def validate(self) -> dict | None:
+        """Every loss term averaged over the fixed validation batches (None without validation data)."""
         if self.val_data is None:
             return None
         if self.val_batches is None:
@@ -415,6 +418,7 @@ class Trainer:
 
     # ------------------------------------------------------------------------------------------- checkpoints
     def state_dict(self) -> dict:
+        """The checkpoint: weights, optimiser states, config, input normalisation ``(223,)``, every RNG state."""
         rng = {
             "torch": torch.get_rng_state(),
             "numpy_data": self.rng.bit_generator.state,
@@ -440,6 +444,7 @@ class Trainer:
         }
 
     def save_checkpoint(self, path: str | Path | None = None) -> Path | None:
+        """Write the checkpoint atomically (default ``<out>/checkpoint.pt``) and redraw losses.png; rank 0 only."""
         if not self.is_main:
             return None
         path = Path(path) if path else self.out / "checkpoint.pt"
@@ -455,6 +460,7 @@ class Trainer:
         return path
 
     def load_checkpoint(self, path: str | Path) -> None:
+        """Restore weights, optimisers, step and RNG states from a checkpoint (``--resume``)."""
         ck = torch.load(str(path), map_location=self.device, weights_only=False)
         self.G.load_state_dict(ck["generator"])
         self.D.load_state_dict(ck["discriminator"])
@@ -600,6 +606,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main_train(argv: list[str] | None = None) -> int:
+    """``python -m training train``; returns the exit status."""
     args = _parser().parse_args(argv)
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     try:
