@@ -1,13 +1,14 @@
 """The evaluation protocol of DESIGN.md, numpy float64 (the same definitions as src/metrics in TypeScript;
 tests/fixtures/shared_vectors.json pins the numbers both suites must reproduce).
 
-All functions take canonical clips: rotations ``[F, 22, 4]`` (local, root global), root ``[F, 3]`` cm, offsets
-``[22, 3]`` cm (the root row is ignored), world positions ``[F, 22, 3]`` cm, Y up.
+All functions take canonical clips: rotations ``(F, 22, 4)`` (local, root global), root ``(F, 3)`` cm, offsets
+``(22, 3)`` cm (the root row is ignored), world positions ``(F, 22, 3)`` cm, Y up.
 
 Definitions
-- ``height(offsets)`` H(s): sum of the offset lengths of canonical.json's ``heightJoints``.
-- ``hip_height(offsets)``: rest pose (identity rotations) ``y(Hips) - min y(LeftFoot, LeftToeBase, RightFoot,
-  RightToeBase)``.
+- H(s) and the hip height are training/geometry/height.py's (``height_np``, ``hip_height_np``): the sum of the
+  offset lengths of canonical.json's ``heightJoints``, and the rest-pose (identity rotations) ``y(Hips) - min
+  y(LeftFoot, LeftToeBase, RightFoot, RightToeBase)``. World positions are training/geometry/fk.py's
+  ``forward_kinematics_np`` (float64).
 - ``copy_retarget``: the local rotations are copied; the root becomes ``(x0 + k (x - x0), k y, z0 + k (z - z0))``
   with ``k = hip_height(target) / hip_height(source)`` and ``(x0, z0)`` the first frame's horizontal root
   (src/retarget/copy.ts).
@@ -17,7 +18,7 @@ Definitions
   non-overlapping SHORT_WINDOW-frame windows (each aligned at its own first frame; a shorter tail window is kept if
   it has >= SHORT_MIN_TAIL frames, else dropped; a shorter clip is one window), averaged over windows.
   ``long``: the whole clip as one window.
-- Foot contact (``foot_contacts``, ``[F, 4]``) of each foot joint (LeftFoot, LeftToeBase, RightFoot,
+- Foot contact (``foot_contacts``, ``(F, 4)``) of each foot joint (LeftFoot, LeftToeBase, RightFoot,
   RightToeBase) at frame t: speed (central difference ``||p[t + 1] - p[t - 1]|| * fps / 2``, one-sided at the
   ends) divided by H(source) below ``CONTACT_SPEED`` per second, and height above the clip's floor for that
   joint (the FLOOR_PERCENTILE q of its y over the clip: sorted, index ``floor(q (F - 1))``) below
@@ -34,7 +35,7 @@ Definitions
   fraction of the source's (joint, t) contacts where the output's joint is more than 1 cm
   (BELOW_FLOOR_TOLERANCE_CM) below the target floor; ``contactHeightErrCm``, the mean ``|y_out - floor_target|``
   over those contacts minus ``k`` times the source's mean ``|y_src - floor_source|`` over the same contacts.
-- ``knee_angles(positions)`` ``[F, 2]`` degrees (left, right): the angle at the knee (Leg) between knee -> hip
+- ``knee_angles(positions)`` ``(F, 2)`` degrees (left, right): the angle at the knee (Leg) between knee -> hip
   (UpLeg) and knee -> ankle (Foot), 180 = straight; ``knee_pop``: the largest ``|angle[t] - angle[t - 1]|`` over
   both knees (degrees), reported against the source's own.
 - ``uniform_scale_error``: ``sqrt(mean over frames and joints ||p - p_exact||^2) / H(target)`` where the exact
@@ -54,7 +55,9 @@ import math
 
 import numpy as np
 
-from .bvh import qconj, qrot, quat_fk
+from .geometry.fk import forward_kinematics_np
+from .geometry.height import FOOT_INDICES, hip_height_np, root_scale_np
+from .geometry.quaternion import qconj_np, qrot_np, standardize_quaternion_np
 
 # The protocol constants are the contract's (contract/protocol.json); the metrics re-export them.
 from .contract import (  # noqa: F401
@@ -72,49 +75,20 @@ from .contract import (  # noqa: F401
     UNIFORM_SCALES,
 )
 
-HEIGHT_INDICES = [JOINTS.index(n) for n in HEIGHT_JOINTS]
-FOOT_INDICES = [JOINTS.index(n) for n in FOOT_JOINTS]
 #: (hip, knee, ankle) per leg, left then right.
 LEG_CHAINS = (("LeftUpLeg", "LeftLeg", "LeftFoot"), ("RightUpLeg", "RightLeg", "RightFoot"))
 
 __all__ = [
     "JOINTS", "PARENTS", "FOOT_JOINTS", "CONTACT_SPEED", "CONTACT_HEIGHT", "SHORT_WINDOW", "UNIFORM_SCALES",
-    "height", "hip_height", "root_scale", "rest_positions", "fk", "origin_of", "copy_retarget", "scaled_exact",
+    "origin_of", "copy_retarget", "scaled_exact",
     "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "FLOOR_PERCENTILE", "BELOW_FLOOR_TOLERANCE_CM",
     "floor_height", "target_floor", "contact_metrics", "knee_angles", "knee_pop", "rms_error", "uniform_scale_error", "cycle_error",
     "mean_acceleration", "smoothness", "input_features", "definitions",
 ]
 
 
-def height(offsets) -> float:
-    o = np.asarray(offsets, dtype=np.float64)
-    return float(np.linalg.norm(o[HEIGHT_INDICES], axis=-1).sum())
-
-
-def rest_positions(offsets) -> np.ndarray:
-    o = np.asarray(offsets, dtype=np.float64)
-    pos = np.zeros_like(o)
-    for j in range(1, len(PARENTS)):
-        pos[j] = pos[PARENTS[j]] + o[j]
-    return pos
-
-
-def hip_height(offsets) -> float:
-    pos = rest_positions(offsets)
-    return float(pos[0, 1] - pos[FOOT_INDICES, 1].min())
-
-
-def fk(rotations, root, offsets) -> np.ndarray:
-    """World positions ``[F, 22, 3]`` (float64)."""
-    rotations = np.asarray(rotations, dtype=np.float64)
-    F, J = rotations.shape[:2]
-    trans = np.broadcast_to(np.asarray(offsets, dtype=np.float64), (F, J, 3)).copy()
-    trans[:, 0] = np.asarray(root, dtype=np.float64)
-    return quat_fk(PARENTS, rotations, trans)[0]
-
-
 def origin_of(root) -> np.ndarray:
-    """``(x0, 0, z0)``: the first frame's horizontal root."""
+    """``(x0, 0, z0)`` cm, the first frame's horizontal root, of a root path ``(F, 3)`` cm -> ``(3,)``."""
     r = np.asarray(root, dtype=np.float64)
     return np.array([r[0, 0], 0.0, r[0, 2]]) if len(r) else np.zeros(3)
 
@@ -126,15 +100,17 @@ def _scale_root(root, k: float) -> np.ndarray:
 
 
 def copy_retarget(rotations, root, offsets_source, offsets_target):
-    """The reference retarget: ``(rotations, root)`` on the target (see the module doc)."""
-    k = hip_height(offsets_target) / hip_height(offsets_source)
+    """The reference retarget (see the module doc): rotations ``(F, 22, 4)``, root ``(F, 3)`` cm, offsets
+    ``(22, 3)`` cm -> ``(rotations (F, 22, 4), root (F, 3) cm)`` on the target, float64."""
+    k = hip_height_np(offsets_target) / hip_height_np(offsets_source)
     if not (np.isfinite(k) and k > 0):
         raise ValueError("copy_retarget: a skeleton has no positive hip height")
     return np.array(rotations, dtype=np.float64, copy=True), _scale_root(root, k)
 
 
 def scaled_exact(rotations, root, offsets, s: float):
-    """The exact answer for the target ``s * offsets``: ``(rotations, root, s * offsets)``."""
+    """The exact answer for the target ``s * offsets``: ``(rotations (F, 22, 4), root (F, 3) cm, s * offsets
+    (22, 3) cm)``, float64."""
     return np.array(rotations, dtype=np.float64, copy=True), _scale_root(root, s), np.asarray(offsets, np.float64) * s
 
 
@@ -150,7 +126,8 @@ def _windows(F: int, window: int | None) -> list[tuple[int, int]]:
 
 
 def mse_h(positions, positions_ref, H: float, window: int | None = None) -> float:
-    """MSE_h (see the module doc); ``window=None``: long (the whole clip)."""
+    """MSE_h (see the module doc) in cm: positions and positions_ref ``(F, J, 3)`` cm, H cm; ``window=None``: long
+    (the whole clip)."""
     p = np.asarray(positions, dtype=np.float64)
     r = np.asarray(positions_ref, dtype=np.float64)
     if p.shape != r.shape:
@@ -163,11 +140,12 @@ def mse_h(positions, positions_ref, H: float, window: int | None = None) -> floa
 
 
 def mse_h_short(positions, positions_ref, H: float, window: int = SHORT_WINDOW) -> float:
+    """MSE_h short: ``mse_h`` on consecutive SHORT_WINDOW-frame windows (cm); positions ``(F, 22, 3)`` cm, H cm."""
     return mse_h(positions, positions_ref, H, window)
 
 
 def joint_speed(positions, fps: float, horizontal: bool = False) -> np.ndarray:
-    """Speed ``[F, ...]`` (cm/s) by central differences, one-sided at the ends (0 for a single frame)."""
+    """Speed ``(F, ...)`` (cm/s) by central differences, one-sided at the ends (0 for a single frame)."""
     p = np.asarray(positions, dtype=np.float64)
     F = p.shape[0]
     if F < 2:
@@ -189,7 +167,7 @@ def _floor(y: np.ndarray) -> np.ndarray:
 
 
 def foot_contacts(positions, fps: float, H: float, speed: float = CONTACT_SPEED, height_frac: float = CONTACT_HEIGHT):
-    """Contacts ``[F, 4]`` bool of LeftFoot, LeftToeBase, RightFoot, RightToeBase (see the module doc)."""
+    """Contacts ``(F, 4)`` bool of LeftFoot, LeftToeBase, RightFoot, RightToeBase (see the module doc)."""
     p = np.asarray(positions, dtype=np.float64)[:, FOOT_INDICES]
     if p.shape[0] == 0:
         return np.zeros((0, len(FOOT_INDICES)), dtype=bool)
@@ -199,7 +177,9 @@ def foot_contacts(positions, fps: float, H: float, speed: float = CONTACT_SPEED,
 
 
 def foot_skate(positions_target, contacts_source, fps: float, H_target: float) -> dict:
-    """Mean horizontal speed of the target's foot joints where the source's same joint is in contact."""
+    """Mean horizontal speed of the target's foot joints where the source's same joint is in contact:
+    positions_target ``(F, 22, 3)`` cm, contacts_source ``(F, 4)`` bool -> ``{cmPerSecond, heightsPerSecond,
+    contactFrames}``."""
     p = np.asarray(positions_target, dtype=np.float64)[:, FOOT_INDICES]
     c = np.asarray(contacts_source, dtype=bool)
     hs = joint_speed(p, fps, horizontal=True)
@@ -209,7 +189,7 @@ def foot_skate(positions_target, contacts_source, fps: float, H_target: float) -
 
 
 def floor_height(positions) -> float:
-    """A clip's floor (cm): FLOOR_PERCENTILE of the per-frame lowest foot or toe joint y; positions ``[F, 22, 3]``."""
+    """A clip's floor (cm): FLOOR_PERCENTILE of the per-frame lowest foot or toe joint y; positions ``(F, 22, 3)``."""
     p = np.asarray(positions, dtype=np.float64)
     if p.shape[0] == 0:
         return 0.0
@@ -224,8 +204,8 @@ def target_floor(source_positions, hip_ratio: float) -> float:
 def contact_metrics(positions_out, positions_source, contacts_source, hip_ratio: float) -> dict:
     """Foot penetration (mean, max; cm), below-floor fraction and contact height error (cm) of an output.
 
-    ``positions_out`` ``[F, 22, 3]`` cm on the target, ``positions_source`` ``[F, 22, 3]`` cm, ``contacts_source``
-    ``[F, 4]`` (foot_contacts of the source), ``hip_ratio`` = hip_height(target) / hip_height(source).
+    ``positions_out`` ``(F, 22, 3)`` cm on the target, ``positions_source`` ``(F, 22, 3)`` cm, ``contacts_source``
+    ``(F, 4)`` (foot_contacts of the source), ``hip_ratio`` = hip_height(target) / hip_height(source).
     """
     p = np.asarray(positions_out, dtype=np.float64)
     s = np.asarray(positions_source, dtype=np.float64)
@@ -250,7 +230,7 @@ def contact_metrics(positions_out, positions_source, contacts_source, hip_ratio:
 
 
 def knee_angles(positions) -> np.ndarray:
-    """Knee angles ``[F, 2]`` (left, right) in degrees: at the knee, between knee -> hip and knee -> ankle."""
+    """Knee angles ``(F, 2)`` (left, right) in degrees: at the knee, between knee -> hip and knee -> ankle."""
     p = np.asarray(positions, dtype=np.float64)
     out = []
     for chain in LEG_CHAINS:
@@ -261,27 +241,32 @@ def knee_angles(positions) -> np.ndarray:
 
 
 def knee_pop(positions) -> float:
-    """The largest frame-to-frame change of either knee angle (degrees); 0 below two frames."""
+    """The largest frame-to-frame change of either knee angle (degrees) of positions ``(F, 22, 3)``; 0 below two
+    frames."""
     a = knee_angles(positions)
     return float(np.abs(np.diff(a, axis=0)).max()) if a.shape[0] > 1 else 0.0
 
 
 def uniform_scale_error(positions, positions_exact, H_target: float) -> float:
+    """``rms_error`` of a retarget onto ``s * offsets`` against the exact answer, in target heights."""
     return rms_error(positions, positions_exact, H_target)
 
 
 def rms_error(positions, positions_ref, H: float) -> float:
+    """``sqrt(mean over frames and joints ||p - p_ref||^2) / H``: positions ``(F, J, 3)`` cm, H cm -> heights."""
     p = np.asarray(positions, dtype=np.float64)
     r = np.asarray(positions_ref, dtype=np.float64)
     return float(np.sqrt(np.mean(np.sum((p - r) ** 2, axis=-1))) / H)
 
 
 def cycle_error(positions_cycle, positions_source, H_source: float) -> float:
-    """``sqrt(mean ||p_cycle - p_A||^2) / H(A)``."""
+    """``sqrt(mean ||p_cycle - p_A||^2) / H(A)`` (heights): positions ``(F, 22, 3)`` cm, H_source cm."""
     return rms_error(positions_cycle, positions_source, H_source)
 
 
 def mean_acceleration(positions, fps: float, H: float) -> float:
+    """``mean ||p[t + 1] - 2 p[t] + p[t - 1]|| * fps^2 / H`` (heights/s^2) of positions ``(F, J, 3)`` cm; NaN below
+    three frames."""
     p = np.asarray(positions, dtype=np.float64)
     if p.shape[0] < 3:
         return float("nan")
@@ -290,33 +275,25 @@ def mean_acceleration(positions, fps: float, H: float) -> float:
 
 
 def smoothness(positions_out, H_out: float, positions_src, H_src: float, fps: float) -> float:
+    """``mean_acceleration`` of the output over that of the source (1 = as smooth), positions ``(F, 22, 3)`` cm."""
     src = mean_acceleration(positions_src, fps, H_src)
     return mean_acceleration(positions_out, fps, H_out) / src if src > 0 else float("nan")
 
 
-def root_scale(offsets, root_norm: str = "height") -> float:
-    """L(s) of the network's root channels (cm): ``hip_height`` for ``"hip"``, ``height`` for ``"height"``."""
-    if root_norm == "hip":
-        return hip_height(offsets)
-    if root_norm == "height":
-        return height(offsets)
-    raise ValueError(f"root_norm must be 'hip' or 'height', got {root_norm!r}")
-
-
 def input_features(rotations, root, offsets_source, offsets_target, origin=None, root_norm: str = "height") -> np.ndarray:
-    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``[F, 223]``; r is in
+    """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``(F, 223)``; r is in
     ``root_scale(offsets_source, root_norm)``.
 
     An independent implementation of training/features.py ``build_features`` (tests assert they agree).
     """
     q = np.asarray(rotations, dtype=np.float64)
     F = q.shape[0]
-    pos = fk(q, root, offsets_source)
+    pos = forward_kinematics_np(PARENTS, offsets_source, q, root)[0]
     g_root = q[:, 0]
-    p = qrot(qconj(g_root)[:, None, :], pos - pos[:, :1]).reshape(F, -1)
-    qq = np.where(q[..., :1] < 0, -q, q).reshape(F, -1)
+    p = qrot_np(qconj_np(g_root)[:, None, :], pos - pos[:, :1]).reshape(F, -1)
+    qq = standardize_quaternion_np(q).reshape(F, -1)
     o = origin_of(root) if origin is None else np.asarray(origin, dtype=np.float64)
-    r = (np.asarray(root, dtype=np.float64) - o) / root_scale(offsets_source, root_norm)
+    r = (np.asarray(root, dtype=np.float64) - o) / root_scale_np(offsets_source, root_norm)
     s = np.asarray(offsets_target, dtype=np.float64).copy()
     s[0] = 0.0
     s = np.broadcast_to(s.reshape(1, -1), (F, s.size))
@@ -355,7 +332,7 @@ def definitions() -> dict:
 
 
 def nan_to_none(x):
-    """JSON-friendly copy (NaN/inf -> None)."""
+    """JSON-friendly copy of nested dicts/lists of numbers (NaN/inf -> None, numpy scalars -> Python)."""
     if isinstance(x, dict):
         return {k: nan_to_none(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
