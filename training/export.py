@@ -222,6 +222,9 @@ def training_data(config: dict, prepared: Path, sources_path: Path, data_dir: Pa
         sha = e.get("sha256")
         if sha is None and data_dir is not None and (Path(data_dir) / n).is_file():
             sha = _sha256(Path(data_dir) / n)
+        if not sha:  # model.json must name every training file by hash (the library refuses a bundle without)
+            raise ExportError(f"training file {n} has no sha256 in {sources_path} and is not in the data folder: "
+                              "run `python -m training fetch` (with the mirror) or pass --sources")
         out.append({"file": n, "sha256": sha, "licence": e.get("licence", "unknown (not in SOURCES.json)"),
                     "dataset": e.get("dataset"), "role": role})
     return out

@@ -33,7 +33,7 @@ def _compare(a, b) -> str | None:
     return "lower" if a < b else "higher"
 
 
-def summary_paragraph(steps: int, width, metrics: dict, ablation: dict | None) -> list[str]:
+def summary_paragraph(steps: int, width, metrics: dict, ablation: dict | None, root_norm: str = "height") -> list[str]:
     """The card's "In short", written from the numbers so it cannot drift from them: is the network better than
     the copy on foot skate and smoothness (per scenario and overall), and than the ablation when one is given."""
     sc = metrics.get("scenarios") or {}
@@ -48,9 +48,10 @@ def summary_paragraph(steps: int, width, metrics: dict, ablation: dict | None) -
             f"network's foot skate over all pairs is {verdict} than the classical copy's ({_fmt(ns)} vs {_fmt(cs)} "
             f"cm/s; lower in {len(skate_better)} of {len(names)} scenarios) and its output is "
             f"{'smoother' if (net.get('smoothness') or 9) < (cp.get('smoothness') or 0) else 'less smooth'} "
-            f"(acceleration ratio {_fmt(net.get('smoothness'))} vs {_fmt(cp.get('smoothness'))}). Its root path "
-            "follows the height ratio where the copy uses the hip-height ratio, which is most of the long-clip "
-            "MSE_h (measured against the copy).")
+            f"(acceleration ratio {_fmt(net.get('smoothness'))} vs {_fmt(cp.get('smoothness'))}). "
+            + ("Its root path follows the height ratio where the copy uses the hip-height ratio, which is most of "
+               "the long-clip MSE_h (measured against the copy)." if root_norm == "height" else
+               "Its root is measured in hip heights (root_norm hip), the ratio the copy scales the root by."))
     if ablation and (ablation.get("scenarios") or {}).get("all"):
         ab = ablation["scenarios"]["all"].get("network", {})
         parts = []
@@ -188,7 +189,7 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
         lines += ["", "![loss curves](loss_curve.png)"]
     lines += ["", "## Validation metrics", ""]
     if metrics and metrics.get("scenarios"):
-        lines += summary_paragraph(t["steps"], m.get("width"), metrics, ablation)
+        lines += summary_paragraph(t["steps"], m.get("width"), metrics, ablation, str(m.get("root_norm", "height")))
         if metrics.get("source"):
             lines += [f"Numbers from `python -m training evaluate` in `{metrics['source']}`.", ""]
         lines += [

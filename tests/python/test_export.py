@@ -243,3 +243,22 @@ def test_card_rule_section_and_root_normalisation(tmp_path):
     with pytest.raises(ExportError, match="no model 'other'"):
         export_model(ckpt, "y", tmp_path / "models", sources=_sources(tmp_path), prepared=tmp_path / "none",
                      quiet=True, rule_path=rp, rule_model="other")
+
+
+def test_training_data_refuses_a_file_without_sha256(tmp_path):
+    """A training file with no hash in SOURCES.json and none to compute fails the export, naming the file
+    (the library refuses a model.json whose training.data lacks one)."""
+    from training.export import training_data
+
+    prepared = tmp_path / "prepared"
+    prepared.mkdir()
+    (prepared / "index.json").write_text(json.dumps({"files": {"a": {"status": "ok", "source": "a.bvh"},
+                                                               "b": {"status": "ok", "source": "b.bvh"}}}))
+    sources = tmp_path / "SOURCES.json"
+    sources.write_text(json.dumps({"files": [{"file": "a.bvh", "sha256": "ab" * 32, "licence": "MIT"}]}))
+    with pytest.raises(ExportError, match="b.bvh has no sha256"):
+        training_data({"data": {}}, prepared, sources, tmp_path / "nowhere")
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "b.bvh").write_text("HIERARCHY\n")
+    rows = training_data({"data": {}}, prepared, sources, tmp_path / "data")
+    assert [r["sha256"] for r in rows] == ["ab" * 32, hashlib.sha256(b"HIERARCHY\n").hexdigest()]
