@@ -253,7 +253,9 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
               "Each switch of the default config turned off in a run of its own from scratch, compared with the default "
               "run at the same step, by the criteria of the shipping rule on the same held-out clips and targets "
               "(`scripts/heldout-eval.sh` per checkpoint, then `scripts/shipping_rule.py`; the first column is the "
-              "model shipped before issue 11, which criterion 5 compares against):", "", ablations.strip(), ""]
+              "model shipped before issue 11, which criterion 5 compares against):", "",
+              # the rule's verdict line is about shipping, not about the ablation: left out
+              "\n".join(ln for ln in ablations.strip().splitlines() if not ln.startswith("Verdict:")).strip(), ""]
         for n in ablation_notes or []:
             L += [n, ""]
     L += ["## The paper's own figures", ""]
