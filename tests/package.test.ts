@@ -53,13 +53,15 @@ describe('the built package', () => {
       expect(listing, f).toContain(f);
     }
     expect(listing.some((f) => f.startsWith('package/src/') || f.startsWith('package/tests/'))).toBe(false);
-    // An empty project that depends on the tarball. Offline, onnxruntime-web (a dependency of the package) is
-    // taken from this checkout's node_modules by a file: link: nothing is fetched.
+    // An empty project that depends on the tarball. Offline, the package's dependencies (onnxruntime-web,
+    // meshoptimizer) are taken from this checkout's node_modules by file: links: nothing is fetched (npm ci
+    // caches tarballs but not the registry metadata an offline install of a version range needs).
     const app = join(dir, 'app');
     execFileSync('mkdir', [app]);
     writeFileSync(join(app, 'package.json'), JSON.stringify({
       name: 'app', version: '1.0.0', private: true, type: 'module',
-      dependencies: { 'tdcn-retarget': `file:../${tgz}`, 'onnxruntime-web': `file:${join(ROOT, 'node_modules/onnxruntime-web')}` },
+      dependencies: { 'tdcn-retarget': `file:../${tgz}`, 'onnxruntime-web': `file:${join(ROOT, 'node_modules/onnxruntime-web')}`,
+        meshoptimizer: `file:${join(ROOT, 'node_modules/meshoptimizer')}` },
     }));
     execFileSync('npm', ['install', '--offline', '--ignore-scripts', '--no-audit', '--no-fund', '--silent'], { cwd: app, stdio: 'pipe' });
     const presets = execFileSync('npx', ['--offline', 'tdcn-retarget', 'presets'], { cwd: app, encoding: 'utf8' });
