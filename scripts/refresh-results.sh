@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerate every published figure from the two trained runs, in dependency order:
 #   1. python -m training evaluate on the default run and the A3 ablation at every budget (checkpoint-S.pt
-#      snapshots, S in --budgets), side by side, into docs/results/evaluate-{default,a3}-S.json;
+#      snapshots, S in --budgets), side by side, into docs/results/evaluate-{default,a3}-S.json (laid out one line
+#      per row by scripts/results_json.py);
 #   2. export the default run's checkpoint-<ship>.pt to public/models/default with its evaluation and the
 #      same-budget A3 one (the model card's numbers);
 #   3. npm run evaluate on every clip in .cache/data (tdcn, copy, foot-locked, three.js) with plots;
@@ -47,6 +48,7 @@ for s in $BUDGETS; do
   p2=$!
   wait $p1
   wait $p2
+  "$PY" scripts/results_json.py "docs/results/evaluate-default-$s.json" "docs/results/evaluate-a3-$s.json"  # one line per row
   BUDGET_ARGS+=(--budget "$s=docs/results/evaluate-default-$s.json,docs/results/evaluate-a3-$s.json")
 done
 

@@ -27,6 +27,8 @@ from pathlib import Path
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "scripts"))
+import results_json  # noqa: E402  (scripts/ is no package)
 SCENARIOS = [
     ("seen motion / seen skeleton", "seen motion, seen skeleton"),
     ("seen motion / unseen skeleton", "seen motion, unseen skeleton"),
@@ -94,7 +96,9 @@ def run_evaluate(spec: Path, out: Path, extra: list[str]) -> dict:
     r = subprocess.run(cmd, cwd=REPO, env={**os.environ, "OMP_WAIT_POLICY": "PASSIVE"})
     if r.returncode != 0:
         raise SystemExit(f"results: `{' '.join(cmd)}` failed with exit {r.returncode}")
-    return json.loads(out.read_text())
+    evaluation = json.loads(out.read_text())
+    results_json.write(out, evaluation)  # kept in docs/results: one line per row
+    return evaluation
 
 
 def scen(ev: dict, name: str, who: str, key: str):

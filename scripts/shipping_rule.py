@@ -26,6 +26,8 @@ import json
 import sys
 from pathlib import Path
 
+import results_json
+
 FLOOR_MARGIN = 0.02
 LONG_SHORT_MAX = 1.2
 UNIFORM_MAX = 0.005
@@ -148,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.markdown:
         args.markdown.write_text(text)
     if args.json:
-        args.json.write_text(json.dumps({"results": results, "verdict": verdict}, indent=1) + "\n")
+        results_json.write(args.json, {"results": results, "verdict": verdict})
     return 0
 
 

@@ -18,6 +18,7 @@ import { motionPositions } from '../src/index.js';
 import { pairContext, pairMetrics, perJointMseH, perJointPoseMseH, scaledSkeleton, uniformExact } from '../tools/eval/core.js';
 import { runEvaluate, type EvaluateReport } from '../tools/eval/evaluate.js';
 import { markdownTables } from '../tools/eval/markdown.js';
+import { resultsJson } from '../tools/eval/results-json.js';
 import { loadThreeSource, threeRetarget } from '../tools/eval/three-retarget.js';
 import { readData } from './helpers/data.js';
 import { humanoid, RIG_FAMILIES, rigBvh } from './helpers/rigs.js';
@@ -195,6 +196,24 @@ describe('evaluation core', () => {
   });
 });
 
+describe('results-json: the layout of docs/results', () => {
+  it('writes rows and containers of scalars on one line each, as scripts/results_json.py does', () => {
+    // the value and lines of tests/python/test_results_json.py (Python puts a space after ':' and ',' within a line)
+    const value = {
+      format: 'x', methods: { copy: { mse: 0, per_joint: { Hips: 0.5 } }, empty: {} },
+      clips: [{ file: 'a.bvh', per_joint: [1, 2] }, { file: 'b.bvh', ok: true }], scales: [0.5, 1.5],
+    };
+    const text = [
+      '{', ' "format": "x",', ' "methods": {', '  "copy": {', '   "mse": 0,', '   "per_joint": {"Hips":0.5}', '  },',
+      '  "empty": {}', ' },', ' "clips": [', '  {"file":"a.bvh","per_joint":[1,2]},', '  {"file":"b.bvh","ok":true}', ' ],',
+      ' "scales": [0.5,1.5]', '}',
+    ].join('\n');
+    expect(resultsJson(value)).toBe(text);
+    expect(JSON.parse(resultsJson(value))).toEqual(value);
+    expect(resultsJson({ a: undefined, b: [undefined, { c: 1 }] })).toBe('{\n "b": [\n  null,\n  {"c":1}\n ]\n}'); // as JSON.stringify
+  });
+});
+
 describe('npm run evaluate (command line)', () => {
   it('runs on a folder, prints the tables and writes report.json', () => {
     const out = join(dir, 'report.json');
@@ -205,10 +224,15 @@ describe('npm run evaluate (command line)', () => {
     expect(r.status, r.stderr).toBe(0);
     expect(r.stdout).toMatch(/\| copy \| 2 \| 0 \| 0 \|/);
     expect(r.stdout).toMatch(/broken\.bvh/);
-    const json = JSON.parse(readFileSync(out, 'utf8'));
+    const text = readFileSync(out, 'utf8');
+    const json = JSON.parse(text);
     expect(json.model).toBeNull();
     expect(Object.keys(json.methods)).toEqual(['copy', 'three']);
     expect(json.clips).toHaveLength(4);
+    // one line per row, without the rows' per-joint lists (their means are in methods)
+    expect(text.split('\n').filter((l) => l.startsWith('  {"file":')).length).toBe(4 + json.skipped.length + json.sources.length);
+    expect(json.clips[0].per_joint_mse_h).toBeUndefined();
+    expect(Object.keys(json.methods.copy.per_joint_mse_h)).toHaveLength(22);
     expect(json.skipped[0].file).toBe('broken.bvh');
     const bad = spawnSync(process.execPath, [join(REPO, 'node_modules', 'tsx', 'dist', 'cli.mjs'), join(REPO, 'tools', 'eval', 'evaluate.ts'), '--methods', 'nope', '--sources', dir], { encoding: 'utf8', cwd: REPO });
     expect(bad.status).toBe(2);

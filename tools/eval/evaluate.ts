@@ -16,10 +16,11 @@
  * - `tdcn-clean`, `copy-clean`: those outputs after the library's contact-aware foot clean-up (cleanFeet,
  *   src/retarget/cleanfeet.ts: pinned contacts, floor, leg IK; an option, not part of the paper), with the
  *   source's contacts.
- * Metrics (src/eval/core.ts): MSE_h short/long against copy, foot skate, uniform-scale error (targets = the
+ * Metrics (tools/eval/core.ts): MSE_h short/long against copy, foot skate, uniform-scale error (targets = the
  * source x 0.5, 0.8, 1.25, 1.5), cycle error A -> B -> A, smoothness; per clip, per target and averaged. A
- * markdown table goes to stdout, the JSON report (schema in README.md, "Evaluation") to --out. A file that
- * cannot be read or mapped is listed under `skipped` with the reason and the run goes on; so is a (clip,
+ * markdown table goes to stdout, the JSON report (schema in README.md, "Evaluation"; one line per row,
+ * tools/eval/results-json.ts) to --out. A file that cannot be read or mapped is listed under `skipped` with the
+ * reason and the run goes on; so is a (clip,
  * target, method) a method fails on, including a three.js run that prints a warning or whose output stands still
  * while the source moves (tools/eval/three-retarget.ts). Targets with the source's own skeleton are left out, and targets with
  * the same skeleton as an earlier one are merged (`targets[].aliases`).
@@ -41,6 +42,7 @@ import {
   type PairContext,
 } from './core.js';
 import { markdownTables } from './markdown.js';
+import { resultsJson } from './results-json.js';
 import { loadThreeSource, threeRetarget, type ThreeSource } from './three-retarget.js';
 
 export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
@@ -409,6 +411,15 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
   return report;
 }
 
+/**
+ * What `--out` keeps: the report without the rows' per-joint lists (44 numbers a row; their means over the rows
+ * are `methods.<method>.per_joint_mse_h` and `per_joint_pose_mse_h`, which the figures draw).
+ */
+export function reportFile(report: EvaluateReport): EvaluateReport {
+  const clips = report.clips.map(({ per_joint_mse_h: _pj, per_joint_pose_mse_h: _pp, ...row }) => row);
+  return { ...report, clips };
+}
+
 // ------------------------------------------------------------------------------------------------ the command
 
 const USAGE = `usage: npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model default|cmu|DIR]
@@ -482,7 +493,7 @@ export async function main(argv: string[]): Promise<number> {
   if (values.out) {
     const out = values.out as string;
     mkdirSync(dirname(resolve(out)), { recursive: true });
-    writeFileSync(out, JSON.stringify(rest, null, 1) + '\n');
+    writeFileSync(out, resultsJson(reportFile(rest)) + '\n');
     process.stderr.write(`evaluate: report -> ${out}\n`);
   }
   if (plotsDir) {
