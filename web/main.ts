@@ -10,8 +10,8 @@
  */
 import {
   JOINT_COUNT, MAX_BVH_BYTES, TARGET_PRESETS, addAnimationToGltf, copyRetarget, decodeBvhBytes, exportBvh, gltfNodeTracks,
-  height, importBvh, cleanFeet, motionPositions, presetRig, restPositions, rigFromGltf, scaleRig, sourceFootContacts,
-  type SourceFootContacts, type CanonicalRig, type ImportedClip, type MappingOverride, type Motion, type Units,
+  height, importBvh, presetRig, restPositions, rigFromGltf,
+  type CanonicalRig, type MappingOverride, type Motion, type Units,
 } from '../src/index.js';
 import { CHARACTER_FILE, CharacterFigure, readCharacterFiles, type CharacterFiles } from './app/character.js';
 import { UnitsSelect } from './app/units-select.js';
@@ -25,10 +25,11 @@ import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
 import { RetargetClient, isAbort } from './app/retarget-client.js';
 import { createStage } from './app/scene.js';
-import { NEUTRAL_PROPORTIONS, TargetPanel, isNeutral, type Proportions } from './app/target-panel.js';
+import { PageState, type CharacterTarget, type Current } from './app/state.js';
+import { TargetPanel, type Proportions } from './app/target-panel.js';
 import { TrajectoryView, rootTrack, type Track } from './app/trajectory.js';
 import { bindTransport } from './app/transport.js';
-import { Viewer, type PosedClip } from './app/viewer.js';
+import { Viewer } from './app/viewer.js';
 import { baseName, downloadBytes, downloadText, slug } from './app/download.js';
 
 const COLORS = { source: 0x5b9dff, retargeted: 0xff9248, ghost: 0xc38bff };
@@ -42,38 +43,13 @@ const $ = <T extends HTMLElement>(sel: string): T => {
 };
 
 const params = new URLSearchParams(location.search);
-let modelUrl = new URL(params.get('model') ?? 'models/default/', document.baseURI).href;
+const MODEL_URL = new URL(params.get('model') ?? 'models/default/', document.baseURI).href;
 const SAMPLE_URL = new URL(params.get('sample') ?? 'samples/cmu_01_01_jumps.bvh', document.baseURI).href;
 const DEFAULT_TARGET = params.get('target') ?? 'child';
 const WINDOW = params.has('window') ? Number(params.get('window')) : undefined;
 const THREADS = params.has('threads') ? Number(params.get('threads')) : undefined;
 const PROVIDERS: Backend[] = params.get('backend') === 'wasm' ? ['wasm']
   : params.get('backend') === 'webgpu' ? ['webgpu'] : ['webgpu', 'wasm'];
-
-// ---------------------------------------------------------------------------------------------- state
-
-/** `units`: chosen by the user; undefined = detected. */
-interface SourceState { imported: ImportedClip; text: string; override: MappingOverride; units?: Units; posed: PosedClip }
-type TargetBase =
-  | { kind: 'preset'; name: string; rig: CanonicalRig }
-  | { kind: 'file'; key: string; fileName: string; text: string; override: MappingOverride; units?: Units; imported: ImportedClip }
-  | { kind: 'character'; key: string; fileName: string; files: CharacterFiles; override: MappingOverride; rig: CanonicalRig; figure: CharacterFigure };
-interface Shown { motion: Motion; posed: PosedClip }
-/** A retarget's output; `cleaned` is its clean-feet version, made the first time "Clean feet" shows it. */
-interface Result extends Shown { backend?: Backend; ms?: number; cleaned?: Shown }
-
-let source: SourceState | null = null;
-let targetBase: TargetBase | null = null;
-const targetFiles = new Map<string, Extract<TargetBase, { kind: 'file' | 'character' }>>();
-let proportions: Proportions = { ...NEUTRAL_PROPORTIONS };
-let targetRig: CanonicalRig | null = null;
-let copyResult: Result | null = null;
-let tdcnResult: Result | null = null;
-/** Bumped whenever the source or the target changes; results of older generations are dropped. */
-let generation = 0;
-let tdcnGeneration = -1;
-let modelState: 'loading' | 'ready' | 'failed' = 'loading';
-let failed = false;
 
 // ------------------------------------------------------------------------------------------- elements
 
@@ -82,19 +58,17 @@ const status = new InferenceStatus({ backend: $('#backend-badge'), time: $('#inf
 const playback = new Playback();
 const methods = new MethodSwitch(
   { tdcn: $('#method-tdcn'), copy: $('#method-copy'), both: $('#show-both') },
-  () => refreshView(),
+  (choice) => { Object.assign(state.view, choice); refreshView(); },
 );
 const cleanBox = $<HTMLInputElement>('#clean-feet');
-cleanBox.addEventListener('change', () => { beginAction(); refreshView(); });
+cleanBox.addEventListener('change', () => { state.view.cleanFeet = cleanBox.checked; beginAction(); refreshView(); });
+/** The page's state (app/state.ts): everything below reads it and changes it there. */
+const state = new PageState({ ...methods.state, cleanFeet: cleanBox.checked });
 const trajectory = new TrajectoryView($('#trajectory'));
-const sourceUnits = new UnitsSelect(
-  { wrap: $('#source-units-row'), select: $<HTMLSelectElement>('#source-units'), note: $('#source-units-note') },
-  (units) => rereadSource({ units }, `Could not read the source in ${units}`),
-);
-const targetUnits = new UnitsSelect(
-  { wrap: $('#target-units-row'), select: $<HTMLSelectElement>('#target-units'), note: $('#target-units-note') },
-  (units) => rereadTarget({ units }, `Could not read the target in ${units}`),
-);
+const sourceUnits = new UnitsSelect($('#source-units-row'), 'source-units', 'Source units',
+  (units) => rereadSource({ units }, `Could not read the source in ${units}`));
+const targetUnits = new UnitsSelect($('#target-units-row'), 'target-units', 'Target units',
+  (units) => rereadTarget({ units }, `Could not read the target in ${units}`));
 const mappingSource = new MappingPanel($('#mapping-source'), 'Source', (c, j) => overrideSource(c, j));
 const mappingTarget = new MappingPanel($('#mapping-target'), 'Target', (c, j) => overrideTarget(c, j));
 mappingSource.clear('No source loaded yet.');
@@ -113,9 +87,9 @@ const targetPanel = new TargetPanel(
   },
   {
     onPreset: (name) => guard(`Could not use the preset ${name}`, () => setPresetTarget(name)),
-    onFileTarget: (key) => { const t = targetFiles.get(key); if (t) { targetBase = t; retargetSoon(0); } },
+    onFileTarget: (key) => { const t = state.targetFiles.get(key); if (t) { state.target = t; retargetSoon(0); } },
     onFiles: (files) => void loadTargetFiles(files),
-    onProportions: (p) => { proportions = p; retargetSoon(120); },
+    onProportions: (p) => { state.proportions = p; retargetSoon(120); },
   },
 );
 targetPanel.setPresets([...TARGET_PRESETS]);
@@ -142,25 +116,33 @@ let viewer: Viewer | null = null;
 // ------------------------------------------------------------------------------------------ page state
 
 function setState(): void {
-  const method = methods.state.method;
-  const current = method === 'tdcn' ? (tdcnGeneration === generation ? tdcnResult : null) : copyResult;
-  const state = failed ? 'error' : source && current ? 'ready' : 'loading';
-  document.body.dataset.state = state;
-  $<HTMLButtonElement>('#export-bvh').disabled = !current;
-  $<HTMLButtonElement>('#export-gltf').disabled = !current || targetBase?.kind !== 'character';
+  document.body.dataset.state = state.pageState();
+  const result = state.result();
+  $<HTMLButtonElement>('#export-bvh').disabled = !result;
+  $<HTMLButtonElement>('#export-gltf').disabled = !result || state.target?.kind !== 'character';
 }
 
 function fail(title: string, e: unknown): void {
   console.warn(`${title}: ${errorMessage(e)}`);
   banner.show(title, errorMessage(e));
-  failed = true;
+  state.failed = true;
   setState();
 }
 
 /** Start of a user action: the previous error no longer describes the page. */
 function beginAction(): void {
-  failed = false;
+  state.failed = false;
   banner.clear();
+}
+
+/** `state.current()`, with a failed clean-up reported and the switch turned off (the plain results are shown). */
+function current(): Current {
+  const c = state.current();
+  if ('cleanError' in c) {
+    cleanBox.checked = false;
+    fail('Could not clean up the feet', c.cleanError);
+  }
+  return c;
 }
 
 function guard(title: string, fn: () => void): void {
@@ -168,10 +150,6 @@ function guard(title: string, fn: () => void): void {
 }
 
 // ------------------------------------------------------------------------------------------- loading
-
-function pose(motion: Motion): PosedClip {
-  return { skeleton: motion.skeleton, positions: motionPositions(motion), frameCount: motion.frameCount };
-}
 
 /** Show the reader's warnings for a file (e.g. frame lines beyond "Frames:" that were not read); none hides it. */
 function showWarnings(el: HTMLElement, warnings: readonly string[]): void {
@@ -191,10 +169,7 @@ async function fileText(file: File): Promise<string> {
 function setSourceText(text: string, fileName: string, override: MappingOverride = {}, units?: Units): void {
   const imported = importBvh(text, { fileName, mappingOverride: override, units });
   if (imported.clip.frameCount < 1) throw new Error(`${fileName}: the file has no frames`);
-  source = { imported, text, override, units, posed: pose(imported.clip) };
-  generation++;
-  tdcnResult = null;
-  copyResult = null;
+  const source = state.setSource(imported, text, override, units);
   viewer?.setSource(source.posed);
   viewer?.setRetargeted(null);
   viewer?.setGhost(null);
@@ -212,7 +187,7 @@ function setSourceText(text: string, fileName: string, override: MappingOverride
 
 function setPresetTarget(name: string): void {
   const rig = presetRig(name);
-  targetBase = { kind: 'preset', name, rig };
+  state.target = { kind: 'preset', name, rig };
   targetPanel.select('preset', name);
   retargetNow();
 }
@@ -221,8 +196,7 @@ function setTargetText(text: string, fileName: string, override: MappingOverride
   const imported = importBvh(text, { fileName, mappingOverride: override, units });
   const key = fileName;
   const t = { kind: 'file' as const, key, fileName, text, override, units, imported };
-  targetFiles.set(key, t);
-  targetBase = t;
+  state.setFileTarget(t);
   targetPanel.addFileTarget(key, fileName);
   retargetNow();
 }
@@ -233,25 +207,26 @@ async function loadFiles(files: File[], zone: 'source' | 'target'): Promise<void
   if (zone === 'source' && files.length >= 2) {
     const bvh = files.filter((f) => /\.bvh$/i.test(f.name));
     if (character) {
-      if (bvh.length) await loadSourceFile(bvh[0]);
+      if (bvh.length) await loadBvhFile(bvh[0], 'source');
       await loadTargetFiles(files.filter((f) => !/\.bvh$/i.test(f.name)));
       return;
     }
-    await loadSourceFile(files[0]);
+    await loadBvhFile(files[0], 'source');
     await loadTargetFiles([files[1]]);
     return;
   }
   if (zone === 'target' || character) await loadTargetFiles(files);
-  else await loadSourceFile(files[0]);
+  else await loadBvhFile(files[0], 'source');
 }
 
 /** The target panel's current choice back in the select after a failed load (the previous target stays). */
 function reselectTarget(): void {
-  if (targetBase) targetPanel.select(targetBase.kind === 'preset' ? 'preset' : 'file', targetBase.kind === 'preset' ? targetBase.name : targetBase.key);
+  const t = state.target;
+  if (t) targetPanel.select(t.kind === 'preset' ? 'preset' : 'file', t.kind === 'preset' ? t.name : t.key);
 }
 
 async function loadTargetFiles(files: File[]): Promise<void> {
-  if (!files.some((f) => CHARACTER_FILE.test(f.name))) return loadTargetFile(files[0]);
+  if (!files.some((f) => CHARACTER_FILE.test(f.name))) return loadBvhFile(files[0], 'target');
   beginAction();
   const name = files.find((f) => CHARACTER_FILE.test(f.name))!.name;
   try {
@@ -268,36 +243,30 @@ async function setCharacterTarget(files: CharacterFiles, override: MappingOverri
   const rig = await rigFromGltf(files.bytes, { fileName: files.fileName, resources: files.resources, mappingOverride: override });
   const fig = figure ?? await CharacterFigure.load(files);
   const key = files.fileName;
-  const old = targetFiles.get(key);
+  const old = state.targetFiles.get(key);
   if (old?.kind === 'character' && old.figure !== fig) old.figure.dispose();
   const t = { kind: 'character' as const, key, fileName: files.fileName, files, override, rig, figure: fig };
-  targetFiles.set(key, t);
-  targetBase = t;
+  state.setFileTarget(t);
   targetPanel.addFileTarget(key, files.fileName);
   retargetNow();
 }
 
-async function loadSourceFile(file: File): Promise<void> {
+/** A BVH file as the source or the target; one that cannot be read is named and the previous one stays. */
+async function loadBvhFile(file: File, role: 'source' | 'target'): Promise<void> {
   beginAction();
   try {
-    setSourceText(await fileText(file), file.name);
+    const text = await fileText(file);
+    if (role === 'source') setSourceText(text, file.name);
+    else setTargetText(text, file.name);
   } catch (e) {
-    fail(`Could not load ${file.name} as the source`, e);
-  }
-}
-
-async function loadTargetFile(file: File): Promise<void> {
-  beginAction();
-  try {
-    setTargetText(await fileText(file), file.name);
-  } catch (e) {
-    fail(`Could not load ${file.name} as the target`, e);
-    reselectTarget();
+    fail(`Could not load ${file.name} as the ${role}`, e);
+    if (role === 'target') reselectTarget();
   }
 }
 
 /** Read the source file again with another mapping or other units, keeping the playback position. */
 function rereadSource(change: { override?: MappingOverride; units?: Units }, title: string): void {
+  const source = state.source;
   if (!source) return;
   const { text, imported } = source;
   beginAction();
@@ -309,14 +278,15 @@ function rereadSource(change: { override?: MappingOverride; units?: Units }, tit
   } catch (e) {
     fail(title, e);
     renderSourceMapping();
-    sourceUnits.show(source.imported.unitsChoice, height(source.imported.clip.skeleton));
+    const now = state.source!;
+    sourceUnits.show(now.imported.unitsChoice, height(now.imported.clip.skeleton));
   }
 }
 
 /** Read the file target again with another mapping or other units. */
 function rereadTarget(change: { override?: MappingOverride; units?: Units }, title: string): void {
-  if (!targetBase || targetBase.kind !== 'file') return;
-  const t = targetBase;
+  const t = state.target;
+  if (!t || t.kind !== 'file') return;
   beginAction();
   try {
     setTargetText(t.text, t.fileName, change.override ?? t.override, 'units' in change ? change.units : t.units);
@@ -328,14 +298,16 @@ function rereadTarget(change: { override?: MappingOverride; units?: Units }, tit
 }
 
 function overrideSource(canonical: string, fileJoint: string | null): void {
+  const source = state.source;
   if (!source) return;
   rereadSource({ override: { ...source.override, [canonical]: fileJoint } },
     `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${source.imported.fileName}`);
 }
 
 function overrideTarget(canonical: string, fileJoint: string | null): void {
-  if (targetBase?.kind === 'character') {
-    const { files, override, figure } = targetBase;
+  const target = state.target;
+  if (target?.kind === 'character') {
+    const { files, override, figure } = target;
     beginAction();
     setCharacterTarget(files, { ...override, [canonical]: fileJoint }, figure).catch((e: unknown) => {
       fail(`Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${files.fileName}`, e);
@@ -343,9 +315,9 @@ function overrideTarget(canonical: string, fileJoint: string | null): void {
     });
     return;
   }
-  if (!targetBase || targetBase.kind !== 'file') return;
-  rereadTarget({ override: { ...targetBase.override, [canonical]: fileJoint } },
-    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${targetBase.fileName}`);
+  if (!target || target.kind !== 'file') return;
+  rereadTarget({ override: { ...target.override, [canonical]: fileJoint } },
+    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${target.fileName}`);
 }
 
 // --------------------------------------------------------------------------------------- retargeting
@@ -358,27 +330,18 @@ function retargetSoon(ms: number): void {
   retargetTimer = setTimeout(() => guard('Could not retarget', retargetNow), ms);
 }
 
-function currentTargetRig(): CanonicalRig {
-  if (!targetBase) throw new Error('no target');
-  const base = targetBase.kind === 'preset' ? targetBase.rig : targetBase.kind === 'character' ? targetBase.rig : targetBase.imported.rig;
-  // A character's mesh is bound to its own bones: the sliders do not apply (they are disabled, with a note).
-  if (isNeutral(proportions) || targetBase.kind === 'character') return base;
-  return scaleRig(base, proportions, `${base.name} (scaled)`);
-}
-
 function retargetNow(): void {
   clearTimeout(retargetTimer);
-  if (!source || !targetBase) { setState(); return; }
-  const gen = ++generation;
-  targetRig = currentTargetRig();
-  const isCharacter = targetBase.kind === 'character';
-  targetPanel.setSlidersEnabled(!isCharacter,
+  const { source, target } = state;
+  if (!source || !target) { setState(); return; }
+  const gen = state.startRetarget();
+  const rig = state.targetRig!;
+  targetPanel.setSlidersEnabled(target.kind !== 'character',
     'Proportion sliders are off for a character: its mesh is bound to its own bone lengths. Use them with a preset or a BVH target.');
   renderTargetMapping();
   renderTargetInfo();
-  const copy = copyRetarget(source.imported.clip, targetRig.skeleton);
-  copyResult = { motion: copy, posed: pose(copy) };
-  if (modelState !== 'failed') void runTdcn(gen, source.imported.clip, targetRig);
+  state.setCopy(copyRetarget(source.imported.clip, rig.skeleton));
+  if (state.model !== 'failed') void runTdcn(gen, source.imported.clip, rig);
   refreshView();
 }
 
@@ -386,19 +349,17 @@ async function runTdcn(gen: number, clip: Motion, rig: CanonicalRig): Promise<vo
   status.running();
   try {
     await modelReady;
-    if (gen !== generation) return;
+    if (!state.isCurrent(gen)) return;
     const r = await client.retarget(clip, rig.skeleton, {
       windowSize: WINDOW,
-      onProgress: (done, total) => { if (gen === generation) status.progress(done, total); },
+      onProgress: (done, total) => { if (state.isCurrent(gen)) status.progress(done, total); },
     });
-    if (gen !== generation) return;
-    tdcnResult = { motion: r.motion, posed: pose(r.motion), backend: r.backend, ms: r.ms };
-    tdcnGeneration = gen;
+    if (!state.setTdcn(gen, r)) return;
     status.done(r.backend, r.ms, r.motion.frameCount);
     refreshView();
   } catch (e) {
-    if (isAbort(e) || gen !== generation) return;
-    if (modelState === 'failed') return;
+    if (isAbort(e) || !state.isCurrent(gen)) return;
+    if (state.model === 'failed') return;
     status.idle('inference failed');
     fail('Retargeting with the network failed', e);
   }
@@ -406,78 +367,54 @@ async function runTdcn(gen: number, clip: Motion, rig: CanonicalRig): Promise<vo
 
 // ------------------------------------------------------------------------------------------- display
 
-/** The source's foot contacts, positions and floor, computed once per source clip (cleanFeet's input). */
-const contactCache = new WeakMap<Motion, SourceFootContacts>();
-function contactsOf(clip: Motion): SourceFootContacts {
-  let c = contactCache.get(clip);
-  if (!c) { c = sourceFootContacts(clip); contactCache.set(clip, c); }
-  return c;
-}
-
-/** What is shown and exported for a result: itself, or its clean-feet version while "Clean feet" is on. */
-function shown(r: Result): Shown {
-  if (!cleanBox.checked || !source) return r;
-  if (!r.cleaned) {
-    try {
-      const motion = cleanFeet(r.motion, contactsOf(source.imported.clip));
-      r.cleaned = { motion, posed: pose(motion) };
-    } catch (e) { // the plain result stays on screen
-      cleanBox.checked = false;
-      fail('Could not clean up the feet', e);
-      return r;
-    }
-  }
-  return r.cleaned;
-}
-
 function refreshView(): void {
-  const { method, showBoth } = methods.state;
-  const tdcn = tdcnGeneration === generation ? tdcnResult : null;
-  const main = method === 'tdcn' ? tdcn : copyResult;
-  const other = method === 'tdcn' ? copyResult : tdcn;
+  const c = current();
+  const { source, target, targetRig } = state;
   if (viewer && source) {
-    viewer.setCharacter(targetBase?.kind === 'character' ? targetBase.figure : null);
+    viewer.setCharacter(target?.kind === 'character' ? target.figure : null);
     // While the network runs for a new target, the previous result stays on screen (same source).
-    if (main) {
-      viewer.setRetargeted(shown(main).posed);
-      if (targetBase?.kind === 'character') playOnCharacter(targetBase, shown(main).motion);
+    if (c.shown) {
+      viewer.setRetargeted(c.shown.posed);
+      if (target?.kind === 'character') playOnCharacter(target, c.shown.motion);
     }
-    viewer.setGhost(showBoth && other && main ? shown(other).posed : null);
+    viewer.setGhost(c.ghost?.posed ?? null);
     viewer.showFrame(playback.frame);
   }
-  const otherMethod: Method = method === 'tdcn' ? 'copy' : 'tdcn';
   const targetLabel = targetRig ? targetRig.name.replace(/^preset:/, '') : '';
   const entries: LegendEntry[] = [];
-  if (source) entries.push({ color: css(COLORS.source), label: 'Source', detail: source.imported.fileName });
-  const cleanNote = cleanBox.checked ? ' · feet cleaned' : '';
-  if (source) entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[method]}${cleanNote}`, detail: main ? targetLabel : 'working…' });
-  if (showBoth && other && main) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[otherMethod]}`, detail: targetLabel, ghost: true });
+  if (source) {
+    const cleanNote = c.feetCleaned ? ' · feet cleaned' : '';
+    entries.push({ color: css(COLORS.source), label: 'Source', detail: source.imported.fileName });
+    entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[c.method]}${cleanNote}`, detail: c.result ? targetLabel : 'working…' });
+    if (c.ghost) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[c.otherMethod]}`, detail: targetLabel, ghost: true });
+  }
   renderLegend($('#legend'), entries);
   if (source) {
     const origin: [number, number] = [source.posed.positions[0], source.posed.positions[2]];
     const J = source.posed.skeleton.names.length;
-    const tracks: Track[] = [{ label: 'source', color: css(COLORS.source), xz: rootTrack(source.posed.positions, source.posed.frameCount, J, origin) }];
-    if (main) tracks.push({ label: METHOD_LABEL[method], color: css(COLORS.retargeted), xz: rootTrack(shown(main).posed.positions, main.posed.frameCount, JOINT_COUNT, origin) });
-    if (showBoth && other && main) tracks.push({ label: METHOD_LABEL[otherMethod], color: css(COLORS.ghost), xz: rootTrack(shown(other).posed.positions, other.posed.frameCount, JOINT_COUNT, origin), dashed: true });
+    const track = (p: { positions: Float32Array; frameCount: number }, joints: number) => rootTrack(p.positions, p.frameCount, joints, origin);
+    const tracks: Track[] = [{ label: 'source', color: css(COLORS.source), xz: track(source.posed, J) }];
+    if (c.shown) tracks.push({ label: METHOD_LABEL[c.method], color: css(COLORS.retargeted), xz: track(c.shown.posed, JOINT_COUNT) });
+    if (c.ghost) tracks.push({ label: METHOD_LABEL[c.otherMethod], color: css(COLORS.ghost), xz: track(c.ghost.posed, JOINT_COUNT), dashed: true });
     trajectory.setTracks(tracks);
   }
-  if (modelState === 'failed') status.noModel();
-  else if (method === 'copy' && modelState === 'ready') status.idle('copy (no inference)');
-  else if (method === 'tdcn' && tdcn?.backend && tdcn.ms !== undefined) status.done(tdcn.backend, tdcn.ms, tdcn.motion.frameCount);
+  if (state.model === 'failed') status.noModel();
+  else if (c.method === 'copy' && state.model === 'ready') status.idle('copy (no inference)');
+  else if (c.method === 'tdcn' && c.tdcn?.backend && c.tdcn.ms !== undefined) status.done(c.tdcn.backend, c.tdcn.ms, c.tdcn.motion.frameCount);
   setState();
 }
 
 /** The node tracks last given to each character, so a refresh with the same motion does not rebuild them. */
 const playing = new WeakMap<CharacterFigure, Motion>();
-function playOnCharacter(t: Extract<TargetBase, { kind: 'character' }>, motion: Motion): void {
+function playOnCharacter(t: CharacterTarget, motion: Motion): void {
   if (playing.get(t.figure) === motion) return;
   t.figure.setMotion(gltfNodeTracks(motion, t.rig), motion.fps);
   playing.set(t.figure, motion);
 }
 
 function renderSourceMapping(): void {
-  if (!source) return;
-  const { imported, override } = source;
+  if (!state.source) return;
+  const { imported, override } = state.source;
   mappingSource.render({
     title: imported.fileName, report: imported.rig.report,
     fileJoints: imported.bvh.joints.map((j) => j.name), overrides: override, editable: true,
@@ -485,20 +422,21 @@ function renderSourceMapping(): void {
 }
 
 function renderTargetMapping(): void {
-  if (!targetBase) return;
-  if (targetBase.kind === 'preset') {
+  const target = state.target;
+  if (!target) return;
+  if (target.kind === 'preset') {
     mappingTarget.render({
-      title: `preset ${targetBase.name}`, report: targetBase.rig.report,
-      fileJoints: targetBase.rig.fileSkeleton.names, overrides: {}, editable: false,
+      title: `preset ${target.name}`, report: target.rig.report,
+      fileJoints: target.rig.fileSkeleton.names, overrides: {}, editable: false,
     });
-  } else if (targetBase.kind === 'character') {
-    const { rig, override, fileName, files } = targetBase;
+  } else if (target.kind === 'character') {
+    const { rig, override, fileName, files } = target;
     mappingTarget.render({
       title: `${fileName}${files.convertedFrom ? ' (FBX, converted to glTF in the page)' : ''}`, report: rig.report,
       fileJoints: rig.fileSkeleton.names, overrides: override, editable: true,
     });
   } else {
-    const { imported, override } = targetBase;
+    const { imported, override } = target;
     mappingTarget.render({
       title: imported.fileName, report: imported.rig.report,
       fileJoints: imported.bvh.joints.map((j) => j.name), overrides: override, editable: true,
@@ -507,10 +445,11 @@ function renderTargetMapping(): void {
 }
 
 function renderTargetInfo(): void {
-  if (!targetRig || !targetBase) return;
-  if (targetBase.kind === 'file') {
-    targetUnits.show(targetBase.imported.unitsChoice, height(targetBase.imported.rig.skeleton));
-    showWarnings($('#target-warnings'), targetBase.imported.warnings);
+  const { target, targetRig } = state;
+  if (!targetRig || !target) return;
+  if (target.kind === 'file') {
+    targetUnits.show(target.imported.unitsChoice, height(target.imported.rig.skeleton));
+    showWarnings($('#target-warnings'), target.imported.warnings);
   } else {
     targetUnits.hide();
     showWarnings($('#target-warnings'), []);
@@ -519,25 +458,27 @@ function renderTargetInfo(): void {
   const positions = restPositions(s.parents, s.offsets);
   let lo = Infinity, hi = -Infinity;
   for (let j = 0; j < s.names.length; j++) { lo = Math.min(lo, positions[j * 3 + 1]); hi = Math.max(hi, positions[j * 3 + 1]); }
-  const desc = targetBase.kind === 'preset'
-    ? TARGET_PRESETS.find((p) => p.name === (targetBase as { name: string }).name)?.description ?? ''
-    : targetBase.kind === 'character'
-      ? `character ${targetBase.fileName} · ${targetBase.rig.fileSkeleton.names.length} joints · ${targetBase.figure.meshCount} meshes`
-      : `from ${targetBase.fileName}`;
+  const desc = target.kind === 'preset'
+    ? TARGET_PRESETS.find((p) => p.name === target.name)?.description ?? ''
+    : target.kind === 'character'
+      ? `character ${target.fileName} · ${target.rig.fileSkeleton.names.length} joints · ${target.figure.meshCount} meshes`
+      : `from ${target.fileName}`;
   targetPanel.setInfo(`${desc}${desc ? ' · ' : ''}rest height ${Math.round(hi - lo)} cm (feet to head joint)`);
 }
 
 // -------------------------------------------------------------------------------------------- export
 
+/** What an exported file's name ends with: the method shown, `_clean` with the feet cleaned. */
+const exportSuffix = (c: Current): string => `${c.method}${c.feetCleaned ? '_clean' : ''}`;
+
 function exportCurrent(): void {
-  const method = methods.state.method;
-  const result = method === 'tdcn' ? (tdcnGeneration === generation ? tdcnResult : null) : copyResult;
-  if (!source || !targetRig || !result) return;
+  const c = current();
+  const { source, targetRig } = state;
+  if (!source || !targetRig || !c.shown) return;
   try {
-    const text = exportBvh(shown(result).motion, targetRig);
+    const text = exportBvh(c.shown.motion, targetRig);
     const targetName = slug(targetRig.name.replace(/^preset:/, ''));
-    const suffix = cleanBox.checked ? '_clean' : '';
-    downloadText(`${baseName(source.imported.fileName)}_to_${targetName}_${method}${suffix}.bvh`, text, 'application/octet-stream');
+    downloadText(`${baseName(source.imported.fileName)}_to_${targetName}_${exportSuffix(c)}.bvh`, text, 'application/octet-stream');
   } catch (e) {
     fail('Could not export the BVH', e);
   }
@@ -545,14 +486,13 @@ function exportCurrent(): void {
 
 /** The character with the retargeted motion (the method on screen) as one GLB. */
 function exportCharacter(): void {
-  const method = methods.state.method;
-  const result = method === 'tdcn' ? (tdcnGeneration === generation ? tdcnResult : null) : copyResult;
-  if (!source || !result || targetBase?.kind !== 'character') return;
-  const t = targetBase;
+  const c = current();
+  const { source, target: t } = state;
+  if (!source || !c.shown || t?.kind !== 'character') return;
   try {
-    const name = `${baseName(source.imported.fileName)}_${method}${cleanBox.checked ? '_clean' : ''}`;
-    const glb = addAnimationToGltf(t.files.bytes, shown(result).motion, t.rig, { resources: t.files.resources, name, fileName: t.fileName });
-    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${method}${cleanBox.checked ? '_clean' : ''}.glb`, glb, 'model/gltf-binary');
+    const name = `${baseName(source.imported.fileName)}_${exportSuffix(c)}`;
+    const glb = addAnimationToGltf(t.files.bytes, c.shown.motion, t.rig, { resources: t.files.resources, name, fileName: t.fileName });
+    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${exportSuffix(c)}.glb`, glb, 'model/gltf-binary');
   } catch (e) {
     fail('Could not export the glTF', e);
   }
@@ -583,21 +523,24 @@ declare global { interface Window { __tdcn: TestHooks } }
 
 window.__tdcn = {
   lastResult() {
-    const method = methods.state.method;
-    const r = method === 'tdcn' ? (tdcnGeneration === generation ? tdcnResult : null) : copyResult;
-    if (!r || !source || !targetRig) return null;
-    const v = shown(r);
+    const c = current();
+    const { source, targetRig } = state;
+    const r = c.result, v = c.shown;
+    if (!r || !v || !source || !targetRig) return null;
     return {
       positions: Array.from(v.posed.positions), frameCount: v.posed.frameCount, jointCount: v.posed.skeleton.names.length,
-      method, backend: r.backend ?? 'none', ms: r.ms ?? 0, source: source.imported.fileName, target: targetRig.name,
-      targetOffsets: Array.from(r.motion.skeleton.offsets), feetCleaned: cleanBox.checked,
+      method: c.method, backend: r.backend ?? 'none', ms: r.ms ?? 0, source: source.imported.fileName, target: targetRig.name,
+      targetOffsets: Array.from(r.motion.skeleton.offsets), feetCleaned: c.feetCleaned,
     };
   },
-  source() { return source ? { fileName: source.imported.fileName, frameCount: source.imported.clip.frameCount } : null; },
+  source() {
+    const s = state.source;
+    return s ? { fileName: s.imported.fileName, frameCount: s.imported.clip.frameCount } : null;
+  },
   renderer() { return stageBackend; },
   character() {
-    if (targetBase?.kind !== 'character') return null;
-    const { rig, figure, fileName } = targetBase;
+    if (state.target?.kind !== 'character') return null;
+    const { rig, figure, fileName } = state.target;
     const joints = rig.fileJoint.reduce<number[]>((a, fj, c) => (fj >= 0 ? [...a, c] : a), []);
     return {
       fileName, meshCount: figure.meshCount, frame: playback.frame, joints,
@@ -605,7 +548,7 @@ window.__tdcn = {
     };
   },
   setCharacterVisible(visible) {
-    if (targetBase?.kind === 'character') targetBase.figure.object.visible = visible;
+    if (state.target?.kind === 'character') state.target.figure.object.visible = visible;
   },
 };
 
@@ -614,24 +557,24 @@ window.__tdcn = {
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
 const client = new RetargetClient(new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' }));
-let modelReady: Promise<void> = loadModel(modelUrl);
+let modelReady: Promise<void> = loadModel(MODEL_URL);
 
 /** (Re)load the model bundle at `url` in the worker; the loaded clips and target stay, the network result is redone. */
 function loadModel(url: string): Promise<void> {
-  modelUrl = url;
-  modelState = 'loading';
+  state.model = 'loading';
   const ready = client.init({
     modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
   }).then((info) => {
-    modelState = 'ready';
+    state.model = 'ready';
     methods.setTdcnAvailable(true);
     status.setBackend(info.backend);
     $('#backend-badge').title += info.fallbacks.length ? `\nNot used: ${info.fallbacks.join('; ')}` : '';
     $('#model-name').textContent = info.modelName;
   });
   ready.catch((e: unknown) => {
-    modelState = 'failed';
+    state.model = 'failed';
     methods.setTdcnAvailable(false, 'The model could not be loaded');
+    Object.assign(state.view, methods.state); // the switch went to copy
     status.noModel();
     fail(`Could not load the model from ${url}; showing the classical copy`, e);
     refreshView();
@@ -641,13 +584,13 @@ function loadModel(url: string): Promise<void> {
 
 const modelSelect = $<HTMLSelectElement>('#model-select');
 {
-  const known = [...modelSelect.options].find((o) => new URL(o.value, document.baseURI).href === modelUrl);
+  const known = [...modelSelect.options].find((o) => new URL(o.value, document.baseURI).href === MODEL_URL);
   if (known) modelSelect.value = known.value;
-  else modelSelect.add(new Option(params.get('model') ?? modelUrl, modelUrl, true, true));
+  else modelSelect.add(new Option(params.get('model') ?? MODEL_URL, MODEL_URL, true, true));
 }
 modelSelect.addEventListener('change', () => {
   status.loadingModel('loading model…');
-  tdcnResult = null;
+  state.dropTdcn();
   modelReady = loadModel(new URL(modelSelect.value, document.baseURI).href);
   modelReady.then(() => retargetNow(), () => undefined);
 });
@@ -661,7 +604,7 @@ const stageReady = createStage($('#view')).then((stage) => {
   viewer.follow = followBox.checked;
   stage.onFrame((dt) => playback.advance(dt));
   playback.onChange((s) => { viewer?.showFrame(s.frame); trajectory.setFrame(s.frame); });
-  if (source) viewer.setSource(source.posed);
+  if (state.source) viewer.setSource(state.source.posed);
   refreshView();
   viewer.reframe();
 }).catch((e: unknown) => fail('Could not start the 3D view', e));

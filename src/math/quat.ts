@@ -10,13 +10,13 @@
 export type Vec3 = [number, number, number];
 /** A quaternion (w, x, y, z); unit norm wherever it is a rotation. */
 export type Quat = [number, number, number, number];
+/** What the `...At` helpers write to: a flat typed array, from offset `o` on. */
+export type OutArray = Float32Array | Float64Array;
+/** What they read: a flat array of numbers, element i at offset `i * 4` (quaternions) or `i * 3` (vectors). */
+export type InArray = ArrayLike<number>;
 
 /** out[o] = a[ia] * b[ib] (Hamilton). `out` may alias `a` or `b`. */
-export function qmulAt(
-  out: Float32Array | Float64Array, o: number,
-  a: ArrayLike<number>, ia: number,
-  b: ArrayLike<number>, ib: number,
-): void {
+export function qmulAt(out: OutArray, o: number, a: InArray, ia: number, b: InArray, ib: number): void {
   const aw = a[ia], ax = a[ia + 1], ay = a[ia + 2], az = a[ia + 3];
   const bw = b[ib], bx = b[ib + 1], by = b[ib + 2], bz = b[ib + 3];
   out[o] = aw * bw - ax * bx - ay * by - az * bz;
@@ -26,11 +26,7 @@ export function qmulAt(
 }
 
 /** out[o..o+3] = rotate(q[iq], v[iv]). `out` may alias `v`. */
-export function qrotAt(
-  out: Float32Array | Float64Array, o: number,
-  q: ArrayLike<number>, iq: number,
-  v: ArrayLike<number>, iv: number,
-): void {
+export function qrotAt(out: OutArray, o: number, q: InArray, iq: number, v: InArray, iv: number): void {
   const w = q[iq], x = q[iq + 1], y = q[iq + 2], z = q[iq + 3];
   const vx = v[iv], vy = v[iv + 1], vz = v[iv + 2];
   // t = 2 * cross(q.xyz, v); v' = v + w t + cross(q.xyz, t)
@@ -110,12 +106,7 @@ export function qnormalizeAll(q: Float32Array): Float32Array {
 }
 
 /** Spherical interpolation between a[ia] and b[ib] (shortest path), written to out[o]. */
-export function qslerpAt(
-  out: Float32Array | Float64Array, o: number,
-  a: ArrayLike<number>, ia: number,
-  b: ArrayLike<number>, ib: number,
-  t: number,
-): void {
+export function qslerpAt(out: OutArray, o: number, a: InArray, ia: number, b: InArray, ib: number, t: number): void {
   let bw = b[ib], bx = b[ib + 1], by = b[ib + 2], bz = b[ib + 3];
   const aw = a[ia], ax = a[ia + 1], ay = a[ia + 2], az = a[ia + 3];
   let d = aw * bw + ax * bx + ay * by + az * bz;
@@ -188,9 +179,7 @@ const EULER_SCRATCH = new Float64Array(9);
  * {@link qtoEulerDeg} without temporaries, for hot loops: the angles of q[iq] (not necessarily unit) for the
  * axis indices `i, j, k` of {@link eulerAxes} go to out[o..o+2].
  */
-export function qtoEulerDegAt(
-  out: Float32Array | Float64Array, o: number, q: ArrayLike<number>, iq: number, i: number, j: number, k: number,
-): void {
+export function qtoEulerDegAt(out: OutArray, o: number, q: InArray, iq: number, i: number, j: number, k: number): void {
   let w = q[iq], x = q[iq + 1], y = q[iq + 2], z = q[iq + 3];
   const n = Math.hypot(w, x, y, z);
   if (n > 0) { w /= n; x /= n; y /= n; z /= n; } else { w = 1; x = 0; y = 0; z = 0; }

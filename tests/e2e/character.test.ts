@@ -16,7 +16,7 @@ import { readGltf } from '../../src/index.js';
 import { avatarFiles, loadGlb, makeHumanoidGlb, readAvatar } from '../helpers/characters.js';
 import { makeHumanoidFbx } from '../helpers/fbx.js';
 import {
-  ROOT, RESULTS, bannerText, chromiumMissing, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
+  ROOT, RESULTS, bannerText, chromiumMissing, decodePng, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
 } from './harness.js';
 
 const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
@@ -48,22 +48,14 @@ async function drop(page: Page, selector: string, files: { name: string; bytes: 
 
 /** Pixels of the 3D view that differ by more than 40 (sum of RGB) between two screenshots. */
 async function changedPixels(page: Page, a: Buffer, b: Buffer): Promise<number> {
-  return page.evaluate(async ([x, y]) => {
-    const read = async (b64: string) => {
-      const img = new Image();
-      img.src = `data:image/png;base64,${b64}`;
-      await img.decode();
-      const c = document.createElement('canvas');
-      c.width = img.width; c.height = img.height;
-      const g = c.getContext('2d')!;
-      g.drawImage(img, 0, 0);
-      return g.getImageData(0, 0, c.width, c.height).data;
-    };
-    const p = await read(x), q = await read(y);
+  const images = [await decodePng(page, a), await decodePng(page, b)] as const;
+  const n = await page.evaluate(([{ data: p }, { data: q }]) => {
     let n = 0;
     for (let i = 0; i < p.length; i += 4) if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 40) n++;
     return n;
-  }, [a.toString('base64'), b.toString('base64')]);
+  }, images);
+  await Promise.all(images.map((h) => h.dispose()));
+  return n;
 }
 
 let server: Server;

@@ -9,7 +9,7 @@ import http from 'node:http';
 import net from 'node:net';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium, type Browser, type BrowserContext, type Page } from 'playwright-core';
+import { chromium, type Browser, type BrowserContext, type JSHandle, type Page } from 'playwright-core';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 export const RESULTS = path.join(ROOT, 'test-results');
@@ -160,6 +160,23 @@ export async function bannerText(page: Page): Promise<string> {
   });
 }
 
+/**
+ * A PNG (a screenshot) decoded in the page, where Image and canvas are: a handle to its pixels, for a
+ * `page.evaluate` that counts them there (`page.evaluate((d) => ..., handle)` receives the ImageData).
+ */
+export async function decodePng(page: Page, png: Buffer): Promise<JSHandle<ImageData>> {
+  return page.evaluateHandle(async (b64) => {
+    const img = new Image();
+    img.src = `data:image/png;base64,${b64}`;
+    await img.decode();
+    const c = document.createElement('canvas');
+    c.width = img.width; c.height = img.height;
+    const g = c.getContext('2d')!;
+    g.drawImage(img, 0, 0);
+    return g.getImageData(0, 0, c.width, c.height);
+  }, png.toString('base64'));
+}
+
 export interface HalfCounts { leftSource: number; rightSource: number; leftRetargeted: number; rightRetargeted: number }
 
 /**
@@ -172,24 +189,19 @@ export async function characterPixels(page: Page, name: string): Promise<HalfCou
   await page.waitForTimeout(300);
   const png = await page.locator('#view').screenshot({ path: path.join(RESULTS, `${name}.png`) });
   await style.evaluate((el) => (el as HTMLElement).remove());
-  return page.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = `data:image/png;base64,${b64}`;
-    await img.decode();
-    const c = document.createElement('canvas');
-    c.width = img.width; c.height = img.height;
-    const g = c.getContext('2d')!;
-    g.drawImage(img, 0, 0);
-    const d = g.getImageData(0, 0, c.width, c.height).data;
+  const image = await decodePng(page, png);
+  const counts = await page.evaluate(({ data: d, width, height }) => {
     const counts = { leftSource: 0, rightSource: 0, leftRetargeted: 0, rightRetargeted: 0 };
-    for (let y = 0; y < c.height; y++) {
-      for (let x = 0; x < c.width; x++) {
-        const i = (y * c.width + x) * 4, r = d[i], gg = d[i + 1], b = d[i + 2];
-        const left = x < c.width / 2;
+    for (let y = 0; y < height; y++) {
+      for (let x = 0; x < width; x++) {
+        const i = (y * width + x) * 4, r = d[i], gg = d[i + 1], b = d[i + 2];
+        const left = x < width / 2;
         if (b > 110 && b > r + 50 && b > gg + 10) { if (left) counts.leftSource++; else counts.rightSource++; }
         if (r > 130 && r > b + 60 && gg > 40 && r > gg + 20) { if (left) counts.leftRetargeted++; else counts.rightRetargeted++; }
       }
     }
     return counts;
-  }, png.toString('base64'));
+  }, image);
+  await image.dispose();
+  return counts;
 }

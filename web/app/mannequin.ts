@@ -29,13 +29,14 @@ export interface MannequinOptions {
   thickness?: number;
 }
 
+/** The same value for the `Left` and the `Right` joint of each name. */
+const bothSides = (bySide: Record<string, number>): Record<string, number> =>
+  Object.fromEntries(Object.entries(bySide).flatMap(([name, v]) => [[`Left${name}`, v], [`Right${name}`, v]]));
+
 /** Bone radius per canonical joint name, as a fraction of the leg length. */
 const BONE_RADIUS: Record<string, number> = {
   Spine: 0.1, Spine1: 0.105, Spine2: 0.11, Neck: 0.045, Head: 0.05,
-  LeftUpLeg: 0.07, RightUpLeg: 0.07, LeftLeg: 0.065, RightLeg: 0.065,
-  LeftFoot: 0.05, RightFoot: 0.05, LeftToeBase: 0.04, RightToeBase: 0.04,
-  LeftShoulder: 0.05, RightShoulder: 0.05, LeftArm: 0.05, RightArm: 0.05,
-  LeftForeArm: 0.042, RightForeArm: 0.042, LeftHand: 0.035, RightHand: 0.035,
+  ...bothSides({ UpLeg: 0.07, Leg: 0.065, Foot: 0.05, ToeBase: 0.04, Shoulder: 0.05, Arm: 0.05, ForeArm: 0.042, Hand: 0.035 }),
 };
 const DEFAULT_RADIUS = 0.045;
 const HEAD_RADIUS = 0.13;

@@ -7,34 +7,45 @@ import type { Units, UnitsChoice } from '../../src/index.js';
 
 const LABEL: Record<Units, string> = { cm: 'cm', m: 'm', mm: 'mm', inch: 'inch', cmu: 'CMU (1/0.45 inch)' };
 
-/** A units selector (`<select>`) with its note, for the source or a file target. */
+/**
+ * A units selector (`<select>`) with its note, for the source or a file target, built in `wrap` (the row that is
+ * hidden while there is no file): `<label for=ID>Units</label> <select id=ID> <span id=ID-note>`.
+ */
 export class UnitsSelect {
-  constructor(
-    private readonly el: { wrap: HTMLElement; select: HTMLSelectElement; note: HTMLElement },
-    onChange: (units: Units) => void,
-  ) {
+  private readonly select = document.createElement('select');
+  private readonly note = document.createElement('span');
+
+  constructor(private readonly wrap: HTMLElement, id: string, ariaLabel: string, onChange: (units: Units) => void) {
+    const label = document.createElement('label');
+    label.htmlFor = id;
+    label.textContent = 'Units';
+    this.select.id = id;
+    this.select.setAttribute('aria-label', ariaLabel);
+    this.note.id = `${id}-note`;
+    this.note.className = 'muted';
+    wrap.replaceChildren(label, ' ', this.select, ' ', this.note);
     for (const u of Object.keys(LABEL) as Units[]) {
       const o = document.createElement('option');
       o.value = u;
       o.textContent = LABEL[u];
-      el.select.append(o);
+      this.select.append(o);
     }
-    el.select.addEventListener('change', () => onChange(el.select.value as Units));
+    this.select.addEventListener('change', () => onChange(this.select.value as Units));
   }
 
   /** Show the units a file was read in and how they were chosen. */
   show(choice: UnitsChoice, heightCm: number): void {
-    this.el.wrap.hidden = false;
-    this.el.select.value = choice.units;
-    this.el.wrap.dataset.detected = String(choice.detected);
-    this.el.note.textContent = `${choice.detected ? 'detected from the rig\'s size' : 'chosen'} · height ${Math.round(heightCm)} cm`;
-    this.el.note.title = choice.detected
+    this.wrap.hidden = false;
+    this.select.value = choice.units;
+    this.wrap.dataset.detected = String(choice.detected);
+    this.note.textContent = `${choice.detected ? 'detected from the rig\'s size' : 'chosen'} · height ${Math.round(heightCm)} cm`;
+    this.note.title = choice.detected
       ? `${choice.reason}. Detection assumes a human-sized figure: change it for a child, a toy or a giant.`
       : 'Chosen here; the detected units are used again when the file is loaded anew.';
   }
 
   /** No file (a preset target): nothing to choose. */
   hide(): void {
-    this.el.wrap.hidden = true;
+    this.wrap.hidden = true;
   }
 }
