@@ -113,7 +113,7 @@ followBox.addEventListener('change', () => { if (viewer) viewer.follow = followB
 
 let viewer: Viewer | null = null;
 
-// ------------------------------------------------------------------------------------------ page state
+// ----------------------------------------------------------------------------------------- page status
 
 function setState(): void {
   document.body.dataset.state = state.pageState();
