@@ -38,6 +38,8 @@ export const HEIGHT_JOINTS: readonly string[] = canonical.heightJoints;
 export const FOOT_JOINTS: Readonly<{ left: readonly string[]; right: readonly string[] }> = canonical.footJoints;
 /** The four foot and toe joints in the order of contact arrays `[F, 4]`: LeftFoot, LeftToeBase, RightFoot, RightToeBase. */
 export const FOOT_JOINT_NAMES: readonly string[] = [...canonical.footJoints.left, ...canonical.footJoints.right];
+/** Their canonical joint indices, in the same order (the columns of every `[F, 4]` contact array). */
+export const FOOT_JOINT_INDEX: readonly number[] = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
 
 /** The network's input blocks per frame, in order: p (3J), q (4J), r (3), s (3J). */
 export const INPUT_BLOCKS: readonly FeatureBlock[] = protocol.features.inputBlocks;

@@ -6,14 +6,12 @@
 import { describe, expect, it } from 'vitest';
 import { jointPositions, motionPositions } from '../src/math/fk.js';
 import { contactsAt, floorAt, floorHeight, footContacts } from '../src/metrics/index.js';
-import { CANONICAL_JOINTS, FOOT_JOINT_NAMES } from '../src/contract.js';
+import { CANONICAL_JOINTS, FOOT_JOINT_INDEX as FEET } from '../src/contract.js';
 import { sourceFootContacts } from '../src/retarget/cleanfeet.js';
 import { height } from '../src/skeleton/height.js';
 import { importBvh } from '../src/io.js';
 import { generateClip } from './helpers/data.js';
 import { rng } from './helpers/random.js';
-
-const FEET = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
 
 /** The q-quantile by sorting: the reference the quickselect must match exactly. */
 function sortedRank(values: ArrayLike<number>, q: number): number {

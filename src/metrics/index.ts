@@ -3,12 +3,9 @@
  * training/metrics.py computes the same numbers. Positions are `[F, J, 3]` world positions in cm.
  */
 import {
-  BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, FOOT_JOINT_NAMES,
+  BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, FOOT_JOINT_INDEX, FOOT_JOINT_NAMES,
   SHORT_MIN_TAIL, SHORT_WINDOW,
 } from '../contract.js';
-
-/** Canonical indices of LeftFoot, LeftToeBase, RightFoot, RightToeBase (the contact columns, in order). */
-const FOOT_JOINT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
 
 function checkSame(a: Float32Array, b: Float32Array, what: string): void {
   if (a.length !== b.length) throw new Error(`${what}: arrays differ in length (${a.length} vs ${b.length})`);

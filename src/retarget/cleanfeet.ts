@@ -32,7 +32,7 @@ import { jointPositions } from '../math/fk.js';
 import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height, hipHeight } from '../skeleton/height.js';
 import type { Motion } from '../skeleton/types.js';
-import { FOOT_JOINT_NAMES } from '../contract.js';
+import { FOOT_JOINT_INDEX } from '../contract.js';
 import { contactsAt, floorAt } from '../metrics/index.js';
 
 /** |(x, y[, z[, w]])| without Math.hypot (slow in V8 hot loops). */
@@ -52,8 +52,7 @@ export interface SourceFootContacts {
   hipHeight: number;
 }
 
-/** Canonical indices of the contact columns' joints, and the columns of a `[F, 4, 3]` feet array. */
-const FOOT_INDEX = FOOT_JOINT_NAMES.map((n) => CANONICAL_JOINTS.indexOf(n));
+/** The columns of a `[F, 4, 3]` feet array. */
 const FEET_COLUMNS = [0, 1, 2, 3];
 
 /**
@@ -70,12 +69,12 @@ export function sourceFootContacts(source: Motion, positions?: Float32Array, con
     feet = new Float32Array(F * 12);
     for (let f = 0; f < F; f++) {
       for (let k = 0; k < 4; k++) {
-        const o = (f * 4 + k) * 3, i = (f * J + FOOT_INDEX[k]) * 3;
+        const o = (f * 4 + k) * 3, i = (f * J + FOOT_JOINT_INDEX[k]) * 3;
         feet[o] = positions[i]; feet[o + 1] = positions[i + 1]; feet[o + 2] = positions[i + 2];
       }
     }
   } else {
-    feet = jointPositions(source, FOOT_INDEX);
+    feet = jointPositions(source, FOOT_JOINT_INDEX);
   }
   const c = contacts ?? contactsAt(feet, 4, FEET_COLUMNS, height(source.skeleton), source.fps);
   return { frameCount: F, fps: source.fps, contacts: c, feet, floor: floorAt(feet, 4, FEET_COLUMNS), hipHeight: hipHeight(source.skeleton) };
