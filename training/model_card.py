@@ -76,8 +76,10 @@ def rule_section(rule: dict, model: str, notes: list[str] | None = None) -> list
     if res is None:
         raise ValueError(f"the shipping-rule JSON has no model '{model}' (it has {', '.join(rule.get('results') or {})})")
     lines = ["## The shipping rule (training/README.md)", "",
-             f"Measured by `npm run evaluate` on {res.get('clips')} clips not used in training ({res.get('sources')}; "
-             f"{res.get('pairs')} clip x target pairs), every target, and checked by `scripts/shipping_rule.py`:", "",
+             f"Measured by `bash scripts/heldout-eval.sh CHECKPOINT REPORT` (`npm run evaluate` on the {res.get('clips')} "
+             f"clips the training config holds out, linked by `python -m training evalset`; this run read them from "
+             f"{res.get('sources')}; {res.get('pairs')} clip x target pairs), every target, and checked by "
+             "`scripts/shipping_rule.py`:", "",
              "| criterion | this model | limit | holds | margin |", "|---|---|---|---|---|"]
     for r in res["criteria"]:
         holds = "not measured" if r["ok"] is None else ("yes" if r["ok"] else "**no**")
