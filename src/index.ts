@@ -23,7 +23,7 @@ export { detectUnits, UNIT_SCALE, type Units, type UnitsGuess, type PositionChan
 export { bvhToMotion, motionToBvh, rotationOrder, type BvhToMotionOptions, type BvhMotion } from './bvh/motion.js';
 
 // Rigs: mapping, canonical skeleton, presets, import and export.
-export type { Skeleton, Motion, MappingReport, CanonicalRig } from './skeleton/types.js';
+export type { Skeleton, Motion, MappingReport, CanonicalRig } from './types.js';
 export { CANONICAL_CHILDREN, jointIndex } from './skeleton/canonical.js';
 export { mapJoints, normaliseJointName, MappingError, type MappingOverride, type JointMapping } from './skeleton/mapping.js';
 export { buildCanonicalRig, canonicalise, motionToCanonical, canonicalToMotion, VIRTUAL_LEAF_LENGTH } from './skeleton/canonicalise.js';

@@ -5,7 +5,9 @@ import type { BvhFile } from './bvh/types.js';
 import {
   BvhError, bvhToMotion, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE, writeBvh, type Units,
 } from './bvh/index.js';
-import type { CanonicalRig, Motion } from './skeleton/types.js';
+import type { CanonicalRig, Motion, MotionSource, UnitsChoice } from './types.js';
+
+export type { UnitsChoice } from './types.js';
 import { buildCanonicalRig, canonicalise, canonicalToMotion } from './skeleton/canonicalise.js';
 import { MappingError, type MappingOverride } from './skeleton/mapping.js';
 import { hipHeight } from './skeleton/height.js';
@@ -20,17 +22,6 @@ export interface ImportOptions {
   mappingOverride?: MappingOverride;
   /** Largest `Frames:` accepted (see `parseBvh`'s `maxFrames`). */
   maxFrames?: number;
-}
-
-/** The units a file was read in and how they were chosen (shown to the user, who may override them). */
-export interface UnitsChoice {
-  units: Units;
-  /** File units -> cm. */
-  scale: number;
-  /** True when detected from the rig's size, false when given. */
-  detected: boolean;
-  /** What was measured and why these units (or "given"). */
-  reason: string;
 }
 
 /** A BVH clip read, mapped and canonicalised by {@link importBvh}. */

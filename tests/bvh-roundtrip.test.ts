@@ -1,6 +1,6 @@
 import { describe, expect, it } from 'vitest';
 import { bvhToMotion, motionToBvh, parseBvh, writeBvh, type BvhFile } from '../src/bvh/index.js';
-import type { Motion } from '../src/skeleton/types.js';
+import type { Motion } from '../src/types.js';
 import { forwardKinematics } from '../src/math/fk.js';
 import { readData, REAL_BVH_FILES } from './helpers/data.js';
 import { rng } from './helpers/random.js';

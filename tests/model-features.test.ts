@@ -5,7 +5,7 @@ import { restPositions } from '../src/math/fk.js';
 import { qfromAxisAngle, type Quat } from '../src/math/quat.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures, rootScale } from '../src/model/features.js';
 import { height, hipHeight } from '../src/skeleton/height.js';
-import type { Motion, Skeleton } from '../src/skeleton/types.js';
+import type { Motion, Skeleton } from '../src/types.js';
 
 const LENGTHS: Record<string, number> = {
   Spine: 10, Spine1: 10, Spine2: 10, Neck: 15, Head: 10,

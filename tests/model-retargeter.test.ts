@@ -11,7 +11,7 @@ import { buildInputFeatures, decodeOutput, normaliseFeatures } from '../src/mode
 import { runWindowed } from '../src/model/infer.js';
 import { createRetargeter, type Retargeter } from '../src/model/retargeter.js';
 import { createSession } from '../src/model/session.js';
-import type { Motion, Skeleton } from '../src/skeleton/types.js';
+import type { Motion, Skeleton } from '../src/types.js';
 
 const FIXTURE = fileURLToPath(new URL('./fixtures/tiny-model', import.meta.url));
 

@@ -2,7 +2,7 @@
 import { describe, expect, it } from 'vitest';
 import { qfromAxisAngle, type Quat } from '../src/math/quat.js';
 import { resampleMotion, resampledFrameCount } from '../src/retarget/resample.js';
-import type { Motion } from '../src/skeleton/types.js';
+import type { Motion } from '../src/types.js';
 
 function clip(F: number, J: number, fps: number, withTranslations = false): Motion {
   const rotations = new Float32Array(F * J * 4);

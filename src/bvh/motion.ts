@@ -14,7 +14,7 @@
  * its OFFSET.
  */
 import { eulerAxes, qtoEulerDegAt } from '../math/quat.js';
-import type { Motion } from '../skeleton/types.js';
+import type { Motion } from '../types.js';
 import type { BvhFile, BvhJoint, ChannelName } from './types.js';
 import { detectUnits, positionChannelsRelative, UNIT_SCALE, type PositionChannelMode, type Units } from './units.js';
 

@@ -2,9 +2,9 @@
  * Length units of BVH files and their detection from the figure's size.
  */
 import type { BvhFile } from './types.js';
+import type { Units } from '../types.js';
 
-/** Length units a BVH file may be written in. `cmu`: the CMU mocap unit, 1/0.45 inch. */
-export type Units = 'cm' | 'm' | 'mm' | 'inch' | 'cmu';
+export type { Units } from '../types.js';
 
 /** Centimetres per file unit. CMU: 1/0.45 inch = 2.54 / 0.45 cm = 5.6444... cm. */
 export const UNIT_SCALE: Readonly<Record<Units, number>> = Object.freeze({

@@ -13,7 +13,7 @@
  * frames as in BVH) and W the world rest rotations of the nodes, so at L = identity every node keeps its rest
  * rotation and the bind pose is unchanged.
  */
-import type { CanonicalRig, Motion } from '../skeleton/types.js';
+import type { CanonicalRig, Motion } from '../types.js';
 import { canonicalToMotion } from '../skeleton/canonicalise.js';
 import { qmulAt } from '../math/quat.js';
 import { mat4InvertAffine, mat4Rotation, mat4Scale, mat4TransformPoint } from '../math/mat4.js';

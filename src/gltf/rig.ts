@@ -10,7 +10,9 @@
  * humanoid bone map (VRM 0.x `extensions.VRM.humanoid.humanBones`, VRM 1.0 `VRMC_vrm.humanoid.humanBones`).
  */
 import type { BvhFile, BvhJoint } from '../bvh/types.js';
-import type { CanonicalRig, Motion, Skeleton } from '../skeleton/types.js';
+import type { CanonicalRig, GltfCharacter, Motion, Skeleton } from '../types.js';
+
+export type { GltfCharacter } from '../types.js';
 import type { MappingOverride } from '../skeleton/mapping.js';
 import { buildCanonicalRig } from '../skeleton/canonicalise.js';
 import type { Vec3 } from '../math/quat.js';
@@ -22,21 +24,6 @@ import { GltfError, readAccessor, readGltf, type GltfDocument, type GltfJson, ty
 /** Centimetres per glTF scene unit (glTF lengths are metres). */
 export const GLTF_UNIT_CM = 100;
 
-/** What the writer needs to turn a motion on the rig back into node animation of the same file. */
-export interface GltfCharacter {
-  /** glTF node index of each file joint `[J]`. */
-  nodes: Int32Array;
-  /** World rest rotation W_j of each file joint `[J, 4]` (w, x, y, z) in the scene frame. */
-  restWorld: Float64Array;
-  /** World matrix (scene units) of the root joint's parent node; identity when the root is a scene root. */
-  rootParentWorld: Float64Array;
-  /** Where the humanoid mapping came from. */
-  humanoid: 'names' | 'vrm0' | 'vrm1';
-  /** Largest distance (cm) between a joint's node-pose position and its bind-pose position, or null when no skin has inverse bind matrices. */
-  bindPoseErrorCm: number | null;
-  /** Things the reader noticed (node pose is not the bind pose, non-uniform scales). */
-  warnings: string[];
-}
 
 /** Options of {@link rigFromGltf}. */
 export interface GltfRigOptions {

@@ -4,7 +4,7 @@
  * global_j = global_parent * local_j;  pos_j = pos_parent + rotate(global_parent, translation_j).
  * Quaternions (w, x, y, z); parents[j] < j; joint 0 is the root.
  */
-import type { Motion } from '../skeleton/types.js';
+import type { Motion } from '../types.js';
 import { qmulAt, qrotAt } from './quat.js';
 
 /** The result of {@link forwardKinematics}. */

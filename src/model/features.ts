@@ -14,7 +14,7 @@ import { JOINT_COUNT } from '../contract.js';
 import { forwardKinematics, type FkResult } from '../math/fk.js';
 import { qnormalizeAll } from '../math/quat.js';
 import { height, hipHeight } from '../skeleton/height.js';
-import type { Motion, Skeleton } from '../skeleton/types.js';
+import type { Motion, Skeleton } from '../types.js';
 
 /** The root length scale L(s) in cm: hip height for `'hip'`, body height H for `'height'`. */
 export function rootScale(skeleton: Skeleton, rootNormalisation: 'hip' | 'height' = 'height'): number {

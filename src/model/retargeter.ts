@@ -6,7 +6,7 @@
  * and exact source frame count.
  */
 import { resampleMotion } from '../retarget/resample.js';
-import type { Motion, Skeleton } from '../skeleton/types.js';
+import type { Motion, Skeleton } from '../types.js';
 import { BundleError, type ModelBundle, type ModelMeta } from './bundle.js';
 import { MAX_BVH_FRAMES } from '../bvh/parse.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures } from './features.js';

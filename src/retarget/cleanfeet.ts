@@ -31,7 +31,7 @@ import { solveTwoBone, twoBoneLeg } from '../math/ik.js';
 import { jointPositions } from '../math/fk.js';
 import { CANONICAL_JOINTS } from '../skeleton/canonical.js';
 import { height, hipHeight } from '../skeleton/height.js';
-import type { Motion } from '../skeleton/types.js';
+import type { Motion } from '../types.js';
 import { FOOT_JOINT_INDEX } from '../contract.js';
 import { contactsAt, floorAt } from '../metrics/index.js';
 

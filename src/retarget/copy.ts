@@ -3,7 +3,7 @@
  * canonical local rotations copied from source to target, root position scaled by the ratio of the target's
  * to the source's hip height (horizontal motion about the first frame's root, vertical from the floor y = 0).
  */
-import type { Motion, Skeleton } from '../skeleton/types.js';
+import type { Motion, Skeleton } from '../types.js';
 import { hipHeight } from '../skeleton/height.js';
 
 /**

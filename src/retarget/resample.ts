@@ -4,7 +4,7 @@
  * the last source frame hold the last frame.
  */
 import { qslerpAt } from '../math/quat.js';
-import type { Motion } from '../skeleton/types.js';
+import type { Motion } from '../types.js';
 
 /**
  * Number of frames covering a clip's duration at another rate, without extrapolating:

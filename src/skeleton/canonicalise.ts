@@ -6,7 +6,7 @@
  * T-pose (world positions unchanged), build virtual joints for canonical joints the rig lacks.
  * Math is done in float64 and stored as float32.
  */
-import type { CanonicalRig, Motion, Skeleton } from './types.js';
+import type { CanonicalRig, Motion, Skeleton } from '../types.js';
 import type { Quat, Vec3 } from '../math/quat.js';
 import { qconj, qfromUnitVectors, qmulAt, qnormalizeAll, qrot } from '../math/quat.js';
 import { bestFitRotation } from '../math/align.js';

@@ -7,7 +7,7 @@
  */
 import { FOOT_JOINT_NAMES, HEIGHT_JOINTS } from '../contract.js';
 import { restPositions } from '../math/fk.js';
-import type { Skeleton } from './types.js';
+import type { Skeleton } from '../types.js';
 
 function jointIndex(skeleton: Skeleton, name: string, what: string): number {
   const j = skeleton.names.indexOf(name);

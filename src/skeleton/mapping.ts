@@ -9,7 +9,7 @@
  *   chest, Neck = first joint from chest towards the head.
  * Canonical joints the rig lacks are reported as virtual; canonicalise.ts builds them.
  */
-import type { Skeleton, MappingReport } from './types.js';
+import type { Skeleton, MappingReport } from '../types.js';
 import { CANONICAL_JOINTS, CANONICAL_PARENTS } from './canonical.js';
 import { restPositions } from '../math/fk.js';
 

@@ -2,7 +2,7 @@
  * Named target skeletons: the real rigs of the training data and proportion variants built from the CMU rig
  * (whose data is free for any use).
  */
-import type { CanonicalRig } from './types.js';
+import type { CanonicalRig } from '../types.js';
 import { PRESET_SOURCES } from './preset-rigs.js';
 import { scaleRig, type Proportions } from './proportions.js';
 import { parseBvh } from '../bvh/index.js';

@@ -4,7 +4,7 @@
  * for the new rig carries the new bone lengths.
  */
 import type { BvhFile } from '../bvh/types.js';
-import type { CanonicalRig, Motion } from './types.js';
+import type { CanonicalRig, Motion } from '../types.js';
 import { CANONICAL_JOINTS, CANONICAL_PARENTS } from './canonical.js';
 import { buildCanonicalRig } from './canonicalise.js';
 
