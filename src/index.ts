@@ -23,14 +23,21 @@ export { detectUnits, UNIT_SCALE, type Units, type UnitsGuess, type PositionChan
 export { bvhToMotion, motionToBvh, rotationOrder, type BvhToMotionOptions, type BvhMotion } from './bvh/motion.js';
 
 // Rigs: mapping, canonical skeleton, presets, import and export.
-export type { Skeleton, Motion, MappingReport, CanonicalRig } from './types.js';
+export type { Skeleton, Motion, MappingReport, CanonicalRig, MotionSource, MotionFormat, GltfCharacter } from './types.js';
 export { CANONICAL_CHILDREN, jointIndex } from './skeleton/canonical.js';
 export { mapJoints, normaliseJointName, MappingError, type MappingOverride, type JointMapping } from './skeleton/mapping.js';
 export { buildCanonicalRig, canonicalise, motionToCanonical, canonicalToMotion, VIRTUAL_LEAF_LENGTH } from './skeleton/canonicalise.js';
 export { height, hipHeight } from './skeleton/height.js';
 export { scaleRig, type Proportions } from './skeleton/proportions.js';
 export { TARGET_PRESETS, presetRig, type TargetPreset } from './skeleton/presets.js';
-export { importBvh, importParsedBvh, rigFromBvh, exportBvh, NonFiniteError, type ImportedClip, type ImportOptions, type UnitsChoice } from './io.js';
+export { importBvh, importParsedBvh, readBvhMotion, rigFromBvh, exportBvh, NonFiniteError, type ImportedClip, type ImportOptions, type UnitsChoice } from './io.js';
+
+// Motion sources of every format: one reader contract, content sniffing, one import.
+export type { MotionRead, MotionReader, ReadOptions } from './source/reader.js';
+export { sniffFormat, type Sniffed } from './source/sniff.js';
+export { importMotion, SourceError, READABLE_FORMATS, type ImportMotionOptions } from './source/import.js';
+export { sourceFromRead, type FinishOptions } from './source/finish.js';
+export { bvhTemplateOf } from './bvh/template.js';
 
 // Math: quaternions (w, x, y, z), forward kinematics, rotation fitting.
 export {
@@ -47,6 +54,9 @@ export {
 } from './retarget/cleanfeet.js';
 export { solveTwoBone, twoBoneLeg, type TwoBoneLeg } from './math/ik.js';
 export { resampleMotion, resampledFrameCount } from './retarget/resample.js';
+export {
+  METHODS, retargetMotion, type Method, type NetworkRetargeter, type RetargetMotionOptions, type RetargetMotionResult,
+} from './retarget/pipeline.js';
 
 // The learned retargeter: model bundle, features, sessions, createRetargeter.
 export {
@@ -74,5 +84,8 @@ export {
 
 // Characters: skinned glTF / GLB / VRM as targets, and the retargeted animation written back.
 export { GltfError, readGltf, writeGlb, isGlb, type GltfDocument, type GltfJson } from './gltf/container.js';
-export { rigFromGltf, type GltfCharacter, type GltfRigOptions } from './gltf/rig.js';
+export { rigFromGltf, type GltfRigOptions } from './gltf/rig.js';
+export { readGltfMotion } from './gltf/motion.js';
+export { readVrmaMotion } from './vrma/read.js';
+export { writeVrma } from './vrma/write.js';
 export { addAnimationToGltf, gltfNodeTracks, type AddAnimationOptions, type GltfNodeTrack } from './gltf/animation.js';

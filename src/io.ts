@@ -3,12 +3,14 @@
  */
 import type { BvhFile } from './bvh/types.js';
 import {
-  BvhError, bvhToMotion, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE, writeBvh, type Units,
+  BvhError, bvhToMotion, decodeBvhBytes, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE, writeBvh,
 } from './bvh/index.js';
-import type { CanonicalRig, Motion, MotionSource, UnitsChoice } from './types.js';
+import type { CanonicalRig, Motion, MotionSource, Units, UnitsChoice } from './types.js';
+import type { MotionRead, ReadOptions } from './source/reader.js';
+import { checkSize, sourceFromRead } from './source/finish.js';
 
 export type { UnitsChoice } from './types.js';
-import { buildCanonicalRig, canonicalise, canonicalToMotion } from './skeleton/canonicalise.js';
+import { buildCanonicalRig, canonicalToMotion } from './skeleton/canonicalise.js';
 import { MappingError, type MappingOverride } from './skeleton/mapping.js';
 import { hipHeight } from './skeleton/height.js';
 
@@ -24,23 +26,8 @@ export interface ImportOptions {
   maxFrames?: number;
 }
 
-/** A BVH clip read, mapped and canonicalised by {@link importBvh}. */
-export interface ImportedClip {
-  fileName: string;
-  bvh: BvhFile;
-  units: Units;
-  /** File units -> cm. */
-  scale: number;
-  /** How `units` was chosen (detected or given), with the reason. */
-  unitsChoice: UnitsChoice;
-  /** Problems the reader tolerated (e.g. frame lines beyond `Frames:`), for the user to see; empty when none. */
-  warnings: string[];
-  rig: CanonicalRig;
-  /** The motion on the canonical skeleton of this rig, at the file's frame rate. */
-  clip: Motion;
-  /** The motion on the file's own joints (cm). */
-  fileMotion: Motion;
-}
+/** A BVH clip read, mapped and canonicalised by {@link importBvh}: a {@link MotionSource} with its parsed BVH. */
+export type ImportedClip = MotionSource & { bvh: BvhFile };
 
 /**
  * Parse a BVH text, convert units, map and canonicalise it.
@@ -62,13 +49,24 @@ export function importBvh(text: string, options: ImportOptions = {}): ImportedCl
  */
 export function importParsedBvh(bvh: BvhFile, options: ImportOptions = {}): ImportedClip {
   const fileName = options.fileName ?? '<input>';
-  const unitsChoice = chooseUnits(bvh, options.units);
+  const read = readParsedBvh(bvh, fileName, options.units);
+  return sourceFromRead(read, { fileName, map: options.mappingOverride }) as ImportedClip;
+}
+
+/**
+ * The BVH reader of {@link importMotion} (src/source/import.ts): text -> the motion on the file's joints in cm.
+ * @throws {BvhError} for a malformed file or lengths that do not fit float32 in cm
+ */
+export function readBvhMotion(bytes: Uint8Array, options: ReadOptions): MotionRead {
+  const bvh = parseBvh(decodeBvhBytes(bytes), { fileName: options.fileName, maxFrames: options.maxFrames });
+  return readParsedBvh(bvh, options.fileName, options.units);
+}
+
+function readParsedBvh(bvh: BvhFile, fileName: string, given: Units | undefined): MotionRead {
+  const unitsChoice = chooseUnits(bvh, given);
   checkLengths(bvh, unitsChoice, fileName);
-  const { motion, units, scale } = bvhToMotion(bvh, { units: unitsChoice.units });
-  const { rig, clip } = canonicalise(motion, { name: fileName, mappingOverride: options.mappingOverride });
-  checkSize(rig, fileName);
-  rig.source = { bvh, units, scale, unitsChoice };
-  return { fileName, bvh, units, scale, unitsChoice, warnings: bvh.warnings ?? [], rig, clip, fileMotion: motion };
+  const { motion } = bvhToMotion(bvh, { units: unitsChoice.units });
+  return { format: 'bvh', motion, unitsChoice, warnings: bvh.warnings ?? [], clips: [fileName], clipIndex: 0, bvh };
 }
 
 /**
@@ -125,16 +123,6 @@ function checkLengths(bvh: BvhFile, c: UnitsChoice, fileName: string): void {
       }
     });
   });
-}
-
-/** A rig must have a size to retarget to or from: legs of zero length (all OFFSETs zero) have no hip height. */
-function checkSize(rig: CanonicalRig, fileName: string): void {
-  const h = hipHeight(rig.skeleton);
-  if (!(h > 1e-6) || !Number.isFinite(h)) {
-    throw new MappingError(`the rig has no size: its hip height is ${Number.isFinite(h) ? +h.toPrecision(3) : h} cm ` +
-      '(the leg bones have no length; are all OFFSETs zero?), so there is nothing to scale a motion by; ' +
-      'give the joints their OFFSETs (or End Sites)', fileName);
-  }
 }
 
 /** Thrown by {@link exportBvh} when the result holds a number that is not finite; nothing is written. */

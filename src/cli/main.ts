@@ -20,10 +20,10 @@ import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import {
-  BundleError, BvhError, GltfError, MAX_BVH_BYTES, MappingError, NonFiniteError, TARGET_PRESETS, addAnimationToGltf,
-  copyRetarget, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importBvh, JOINT_COUNT,
-  loadBundle, cleanFeet, motionPositions, parseBvh, presetRig, rigFromBvh, rigFromGltf, sourceFootContacts, type CanonicalRig, type ImportedClip,
-  type Units, type UnitsChoice,
+  BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
+  addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
+  motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, rigFromGltf, sniffFormat, writeVrma,
+  type CanonicalRig, type Method, type MotionSource, type NetworkRetargeter, type Units, type UnitsChoice,
 } from '../index.js';
 
 class UsageError extends Error {}
@@ -74,13 +74,18 @@ class FileError extends Error {}
 
 /** The text of a BVH file (UTF-8 or UTF-16), refusing at once a file above {@link MAX_BVH_BYTES}. */
 function readText(path: string): string {
+  return decodeBvhBytes(readLimited(path));
+}
+
+/** The bytes of a motion file, refusing at once a file above {@link MAX_BVH_BYTES} (the limit of every format). */
+function readLimited(path: string): Uint8Array {
   let fd: number | undefined;
   try {
     fd = openSync(path, 'r');
     const size = fstatSync(fd).size;
     if (size > MAX_BVH_BYTES) {
       throw new FileError(`${path}: the file is ${(size / 2 ** 20).toFixed(0)} MiB, above the limit of ` +
-        `${MAX_BVH_BYTES / 2 ** 20} MiB for one BVH file; split the clip into shorter files`);
+        `${MAX_BVH_BYTES / 2 ** 20} MiB for one motion file; split the clip into shorter files`);
     }
     const bytes = new Uint8Array(size);
     for (let done = 0; done < size;) {
@@ -88,7 +93,7 @@ function readText(path: string): string {
       if (n === 0) break;
       done += n;
     }
-    return decodeBvhBytes(bytes);
+    return bytes;
   } catch (e) {
     if (e instanceof FileError) throw e;
     const err = e as NodeJS.ErrnoException;
@@ -178,6 +183,8 @@ function unitsLine(file: string, c: UnitsChoice | undefined, heightCm: number, o
 
 /** A skinned glTF character file (.glb, .gltf, .vrm). */
 const CHARACTER_FILE = /\.(glb|gltf|vrm)$/i;
+/** A motion file whose skeleton can be a target (written as BVH on its joints). */
+const MOTION_FILE = /\.(bvh|fbx|vrma)$/i;
 
 function readBytes(path: string): Uint8Array {
   try {
@@ -191,17 +198,20 @@ function readBytes(path: string): Uint8Array {
 /** A character file and, for a .gltf, the separate files its buffers and images name (read next to it). */
 function readCharacter(path: string): { bytes: Uint8Array; resources: Record<string, Uint8Array> } {
   const bytes = readBytes(path);
+  return { bytes, resources: /\.gltf$/i.test(path) ? gltfResources(path, bytes) : {} };
+}
+
+/** The separate files a .gltf JSON names by relative URI, read from its folder (missing ones are named by the reader). */
+function gltfResources(path: string, bytes: Uint8Array): Record<string, Uint8Array> {
   const resources: Record<string, Uint8Array> = {};
-  if (/\.gltf$/i.test(path)) {
-    let json: { buffers?: { uri?: string }[]; images?: { uri?: string }[] };
-    try { json = JSON.parse(new TextDecoder().decode(bytes)); } catch { return { bytes, resources }; } // rigFromGltf names the error
-    for (const item of [...(json.buffers ?? []), ...(json.images ?? [])]) {
-      if (!item.uri || item.uri.startsWith('data:')) continue;
-      const rel = decodeURIComponent(item.uri);
-      try { resources[rel] = new Uint8Array(readFileSync(join(dirname(path), rel))); } catch { /* rigFromGltf names the missing file */ }
-    }
+  let json: { buffers?: { uri?: string }[]; images?: { uri?: string }[] };
+  try { json = JSON.parse(new TextDecoder().decode(bytes)); } catch { return resources; } // the reader names the error
+  for (const item of [...(json.buffers ?? []), ...(json.images ?? [])]) {
+    if (!item.uri || item.uri.startsWith('data:')) continue;
+    const rel = decodeURIComponent(item.uri);
+    try { resources[rel] = new Uint8Array(readFileSync(join(dirname(path), rel))); } catch { /* the reader names the missing file */ }
   }
-  return { bytes, resources };
+  return resources;
 }
 
 async function loadCharacter(path: string, mappingOverride?: Record<string, string | null>) {
@@ -227,9 +237,16 @@ function mapOption(v: unknown, flag = '--map'): Record<string, string | null> | 
   return out;
 }
 
-function load(path: string, units?: Units, mappingOverride?: Record<string, string | null>): ImportedClip {
-  const text = readText(path);
-  return about(path, () => importBvh(text, { fileName: path, units, mappingOverride }));
+/** Read a source of any format (chosen by content); a .gltf's separate files are read next to it. */
+async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string): Promise<MotionSource> {
+  const bytes = readLimited(path);
+  const resources = /\.gltf$/i.test(path) ? gltfResources(path, bytes) : undefined;
+  const clipSpec = clip === undefined ? undefined : /^\d+$/.test(clip) ? Number(clip) : clip;
+  try {
+    return await importMotion(bytes, { fileName: path, units, map, clip: clipSpec, resources });
+  } catch (e) {
+    throw named(path, e);
+  }
 }
 
 /** Print the reader's warnings (e.g. frame lines beyond `Frames:` that were not read). */
@@ -238,7 +255,7 @@ function printWarnings(warnings: readonly string[]): void {
 }
 
 /** World positions `[F, J, 3]` of the J canonical joints: the file's own joints where mapped, canonical FK for virtual ones. */
-function canonicalJointPositions(imp: ImportedClip): Float32Array {
+function canonicalJointPositions(imp: MotionSource): Float32Array {
   const J = JOINT_COUNT;
   const { clip, rig, fileMotion } = imp;
   const F = clip.frameCount;
@@ -308,19 +325,34 @@ async function inspectCharacter(path: string, json: boolean, mappingOverride?: R
   process.stdout.write(lines.join('\n') + '\n');
 }
 
+const FORMAT_NAME: Record<MotionSource['format'], string> = {
+  bvh: 'BVH', fbx: 'FBX', gltf: 'glTF', vrma: 'VRM Animation', 'asf-amc': 'ASF/AMC',
+};
+
+/** Whether a file is a character without motion (a skinned glTF/VRM with no animation): inspected as a target. */
+function isStillCharacter(path: string): boolean {
+  if (!CHARACTER_FILE.test(path)) return false;
+  const s = sniffFormat(readLimited(path));
+  return s.format === 'gltf' && !!s.gltf && s.gltf.animations === 0;
+}
+
 async function cmdInspect(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     json: { type: 'boolean' }, positions: { type: 'boolean' }, units: { type: 'string' }, map: { type: 'string', multiple: true },
+    clip: { type: 'string' },
   });
-  if (positionals.length !== 1) throw new UsageError('inspect takes one BVH or character file');
-  if (CHARACTER_FILE.test(positionals[0])) {
-    if (values.positions) throw new UsageError('--positions needs a BVH clip; a character has no motion');
+  if (positionals.length !== 1) throw new UsageError('inspect takes one motion or character file');
+  if (isStillCharacter(positionals[0])) {
+    if (values.positions) throw new UsageError('--positions needs a motion; this character has no animation');
     return inspectCharacter(positionals[0], !!values.json, mapOption(values.map));
   }
-  const imp = load(positionals[0], unitsOption(values.units), mapOption(values.map));
+  const imp = await load(positionals[0], unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
   const { clip, rig } = imp;
   const info = {
     file: positionals[0],
+    format: imp.format,
+    clips: imp.clips,
+    clip: imp.clips[imp.clipIndex],
     joints: clip.skeleton.names,
     mapping: rig.report.mapping,
     virtual: rig.report.virtual,
@@ -335,7 +367,7 @@ async function cmdInspect(argv: string[]): Promise<void> {
     scale: round(imp.scale, 6),
     heightCm: round(height(clip.skeleton), 3),
     hipHeightCm: round(hipHeight(clip.skeleton), 3),
-    fileJoints: imp.bvh.joints.length,
+    fileJoints: imp.fileMotion.skeleton.names.length,
     warnings: imp.warnings,
   };
   if (values.json || values.positions) {
@@ -344,12 +376,18 @@ async function cmdInspect(argv: string[]): Promise<void> {
     process.stdout.write(JSON.stringify(out) + '\n');
     return;
   }
+  const unitsHow = info.unitsDetected ? `detected: ${info.unitsReason}; --units to change` : info.unitsReason === 'given' ? 'given' : info.unitsReason;
   const lines = [
-    `${info.file}: ${info.frames} frames at ${info.fps} fps (${round(info.frames / info.fps, 2)} s), ${info.fileJoints} joints, units ${info.units} (x${info.scale} to cm, ${info.unitsDetected ? `detected: ${info.unitsReason}; --units to change` : 'given'})`,
+    `${info.file}: ${FORMAT_NAME[imp.format]}, ${info.frames} frames at ${info.fps} fps (${round(info.frames / info.fps, 2)} s), ${info.fileJoints} joints, units ${info.units} (x${info.scale} to cm, ${unitsHow})`,
+  ];
+  if (imp.clips.length > 1) {
+    lines.push(`clip ${imp.clipIndex}: ${JSON.stringify(info.clip)} of ${imp.clips.length} (--clip NAME|INDEX): ${imp.clips.map((c, i) => `${i} ${JSON.stringify(c)}`).join(', ')}`);
+  }
+  lines.push(
     `height H = ${info.heightCm} cm, hip height = ${info.hipHeightCm} cm`,
     'mapping (canonical <- file joint):',
     ...clip.skeleton.names.map((n) => `  ${n.padEnd(14)} <- ${rig.report.mapping[n] ?? '(virtual)'}`),
-  ];
+  );
   if (info.collapsed.length) lines.push(`collapsed (folded into the joint below): ${info.collapsed.join(', ')}`);
   if (info.ignored.length) lines.push(`ignored: ${info.ignored.join(', ')}`);
   for (const w of info.warnings) lines.push(`warning: ${w}`);
@@ -376,6 +414,11 @@ async function targetRig(spec: string, units?: Units, mappingOverride?: Record<s
     const { bytes, resources, rig } = await loadCharacter(spec, mappingOverride);
     return { rig, character: { bytes, resources }, warnings: rig.character?.warnings ?? [] };
   }
+  if (!/\.bvh$/i.test(spec)) {
+    // Another motion file (FBX, VRMA): its skeleton is the target, written as BVH on its joints.
+    const src = await load(spec, units, mappingOverride);
+    return { rig: src.rig, warnings: src.warnings };
+  }
   const text = readText(spec);
   return about(spec, () => {
     const bvh = parseBvh(text, { fileName: spec });
@@ -383,31 +426,42 @@ async function targetRig(spec: string, units?: Units, mappingOverride?: Record<s
   });
 }
 
+/** The output format `-o` asks for, by its extension. */
+function outputFormat(out: string): 'bvh' | 'glb' | 'vrma' {
+  if (/\.glb$/i.test(out)) return 'glb';
+  if (/\.vrma$/i.test(out)) return 'vrma';
+  if (/\.bvh$/i.test(out)) return 'bvh';
+  throw new UsageError(`-o '${out}': write .bvh (any target), .glb (a character target) or .vrma (VRM Animation, any target)`);
+}
+
+/** The file's base name without its extension (the animation's name in a written GLB/VRMA). */
+const stem = (path: string) => path.split(/[\\/]/).pop()!.replace(/\.[^.]+$/, '');
+
 async function cmdRetarget(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     target: { type: 'string', short: 't' }, out: { type: 'string', short: 'o' }, method: { type: 'string' },
     model: { type: 'string' }, units: { type: 'string' }, window: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
     'clean-feet': { type: 'boolean' }, 'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
-    'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' },
+    'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' }, clip: { type: 'string' },
   });
   if (values['lock-feet']) throw new UsageError('--lock-feet was replaced by --clean-feet (contact-aware leg IK; see README.md)');
-  if (positionals.length !== 1) throw new UsageError('retarget takes one source BVH file');
-  if (!values.target) throw new UsageError('retarget needs --target TGT.bvh or a preset name');
-  if (!values.out) throw new UsageError('retarget needs -o OUT.bvh (or OUT.glb for a character target)');
-  const outGlb = /\.glb$/i.test(values.out as string);
+  if (positionals.length !== 1) throw new UsageError('retarget takes one source motion file');
+  if (!values.target) throw new UsageError('retarget needs --target TGT.bvh, a character file or a preset name');
+  if (!values.out) throw new UsageError('retarget needs -o OUT.bvh (or OUT.glb for a character target, or OUT.vrma)');
+  const format = outputFormat(values.out as string);
   const method = (values.method as string | undefined) ?? 'tdcn';
-  if (method !== 'tdcn' && method !== 'copy') throw new UsageError(`--method must be tdcn or copy, got '${method}'`);
+  if (!(METHODS as readonly string[]).includes(method)) throw new UsageError(`--method must be ${METHODS.join(' or ')}, got '${method}'`);
   const windowSize = values.window === undefined ? undefined : Number(values.window);
   if (windowSize !== undefined && !(Number.isInteger(windowSize) && windowSize > 0)) throw new UsageError('--window must be a positive integer');
   const targetSpec = values.target as string;
   const preset = isPreset(targetSpec);
   const character = CHARACTER_FILE.test(targetSpec);
-  if (!preset && !character && !/\.bvh$/i.test(targetSpec)) {
-    throw new UsageError(`--target '${targetSpec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character`);
+  if (!preset && !character && !MOTION_FILE.test(targetSpec)) {
+    throw new UsageError(`--target '${targetSpec}' is neither a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character nor a .bvh, .fbx or .vrma skeleton`);
   }
-  if (outGlb && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh for BVH and preset targets');
+  if (format === 'glb' && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh or OUT.vrma for other targets');
   if (preset && (values['target-units'] !== undefined || values['target-map'] !== undefined)) {
-    throw new UsageError(`--target-units and --target-map apply to a .bvh target, not to the preset '${targetSpec}'`);
+    throw new UsageError(`--target-units and --target-map apply to a file target, not to the preset '${targetSpec}'`);
   }
   if (character && values['target-units'] !== undefined) {
     throw new UsageError(`--target-units applies to a .bvh target; a character file is in metres (glTF)`);
@@ -417,7 +471,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const targetUnits = unitsOption(values['target-units'], '--target-units');
   const targetMap = mapOption(values['target-map'], '--target-map');
   checkOutput(out, [{ path: sourcePath, what: 'source' }, ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
-  const src = load(sourcePath, unitsOption(values.units), mapOption(values.map));
+  const src = await load(sourcePath, unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
   const target = await targetRig(targetSpec, targetUnits, targetMap);
   const rig = target.rig;
   printWarnings([...src.warnings, ...target.warnings]);
@@ -427,37 +481,34 @@ async function cmdRetarget(argv: string[]): Promise<void> {
       process.stderr.write(unitsLine(targetSpec, rig.source?.unitsChoice, height(rig.skeleton), '--target-units') + '\n');
     }
   }
-  let motion;
-  if (method === 'copy') {
-    motion = copyRetarget(src.clip, rig.skeleton);
-  } else {
+  let retargeter: NetworkRetargeter | undefined;
+  if (method === 'tdcn') {
     const modelDir = modelDirOf(values.model as string | undefined);
     const bundle = await loadBundle(modelDir).catch((e) => { throw named(modelDir, e); });
-    const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'] }).catch((e) => { throw named(modelDir, e); });
-    const result = await retargeter.retarget(src.clip, rig.skeleton, {
-      windowSize,
-      onProgress: values.quiet ? undefined : (done, total) => process.stderr.write(`\rinference ${done}/${total} frames`),
-    }).catch((e) => { throw named(sourcePath, e); });
-    if (!values.quiet) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
-    motion = result.motion;
+    retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'] }).catch((e) => { throw named(modelDir, e); });
   }
-  if (values['clean-feet']) motion = cleanFeet(motion, sourceFootContacts(src.clip));
-  const result = motion;
-  const data = about(out, () => (outGlb
-    ? addAnimationToGltf(target.character!.bytes, result, rig, { resources: target.character!.resources, name: sourcePath.split(/[\\/]/).pop()!.replace(/\.bvh$/i, '') })
-    : exportBvh(result, rig)));
+  const result = await retargetMotion(src, rig, {
+    method: method as Method, retargeter, cleanFeet: !!values['clean-feet'], window: windowSize,
+    onProgress: values.quiet ? undefined : (done, total) => process.stderr.write(`\rinference ${done}/${total} frames`),
+  }).catch((e) => { throw named(sourcePath, e); });
+  if (!values.quiet && result.backend) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
+  const { motion } = result;
+  const name = stem(sourcePath);
+  const data = about(out, () => (format === 'glb'
+    ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name })
+    : format === 'vrma' ? writeVrma(motion, rig, { name, fileName: out }) : exportBvh(motion, rig)));
   writeAtomic(out, data);
   if (!values.quiet) {
     process.stderr.write(`wrote ${out} (${motion.frameCount} frames, ${method}${values['clean-feet'] ? ', feet cleaned' : ''}, target ${rig.name})\n`);
   }
 }
 
-function cmdCanonical(argv: string[]): void {
-  const { values, positionals } = parse(argv, { out: { type: 'string', short: 'o' }, units: { type: 'string' } });
-  if (positionals.length !== 1) throw new UsageError('canonical takes one BVH file');
+async function cmdCanonical(argv: string[]): Promise<void> {
+  const { values, positionals } = parse(argv, { out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' } });
+  if (positionals.length !== 1) throw new UsageError('canonical takes one motion file');
   if (!values.out) throw new UsageError('canonical needs --out OUT.json');
   checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
-  const imp = load(positionals[0], unitsOption(values.units));
+  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined);
   printWarnings(imp.warnings);
   const { clip, rig } = imp;
   const offsets = Array.from(clip.skeleton.offsets);
@@ -484,7 +535,7 @@ export async function main(argv: string[]): Promise<number> {
     switch (cmd) {
       case 'inspect': await cmdInspect(rest); break;
       case 'retarget': await cmdRetarget(rest); break;
-      case 'canonical': cmdCanonical(rest); break;
+      case 'canonical': await cmdCanonical(rest); break;
       case 'presets': cmdPresets(); break;
       case undefined: case '-h': case '--help': case 'help':
         process.stdout.write(USAGE + '\n');
@@ -498,7 +549,7 @@ export async function main(argv: string[]): Promise<number> {
       return 2;
     }
     const known = e instanceof BvhError || e instanceof MappingError || e instanceof GltfError || e instanceof FileError ||
-      e instanceof BundleError || e instanceof NonFiniteError;
+      e instanceof BundleError || e instanceof NonFiniteError || e instanceof SourceError || (e instanceof Error && e.name === 'FbxError');
     const msg = e instanceof Error ? e.message : String(e);
     process.stderr.write(`tdcn-retarget: ${known ? '' : 'error: '}${msg}\n`);
     return 1;

@@ -9,7 +9,7 @@
  * joints is the library's (names, hierarchy, same rest-pose rule for T- and A-poses), or, for a VRM file, its
  * humanoid bone map (VRM 0.x `extensions.VRM.humanoid.humanBones`, VRM 1.0 `VRMC_vrm.humanoid.humanBones`).
  */
-import type { BvhFile, BvhJoint } from '../bvh/types.js';
+import { bvhTemplateOf } from '../bvh/template.js';
 import type { CanonicalRig, GltfCharacter, Motion, Skeleton } from '../types.js';
 
 export type { GltfCharacter } from '../types.js';
@@ -180,26 +180,6 @@ async function bindPoseError(doc: GltfDocument, world: Mat4[]): Promise<number |
   return worst;
 }
 
-/** A BVH hierarchy for the character's skeleton (cm, root 6 channels, others ZYX), so exportBvh writes it. */
-function bvhTemplate(skeleton: Skeleton): BvhFile {
-  let start = 0;
-  const joints: BvhJoint[] = skeleton.names.map((name, j) => {
-    const channels: BvhJoint['channels'] = j === 0
-      ? ['Xposition', 'Yposition', 'Zposition', 'Zrotation', 'Yrotation', 'Xrotation']
-      : ['Zrotation', 'Yrotation', 'Xrotation'];
-    const joint: BvhJoint = {
-      name, parent: skeleton.parents[j], channels, channelStart: start, endSites: [],
-      offset: [skeleton.offsets[j * 3], skeleton.offsets[j * 3 + 1], skeleton.offsets[j * 3 + 2]],
-    };
-    start += channels.length;
-    return joint;
-  });
-  // One rest frame whose root channels equal the OFFSET, so the channels read as absolute positions.
-  const values = new Float64Array(start);
-  values.set(joints[0].offset, 0);
-  return { joints, frameCount: 1, frameTime: 1 / 30, channelCount: start, values };
-}
-
 /**
  * Read a skinned glTF 2.0 character (GLB, glTF JSON with its buffers, or VRM 0.x / 1.0) as a target rig.
  *
@@ -264,7 +244,7 @@ export async function rigFromGltf(bytes: Uint8Array, options: GltfRigOptions = {
     bindPoseErrorCm: bindErr,
     warnings,
   };
-  rig.source = { bvh: bvhTemplate(skeleton), units: 'cm', scale: 1 };
+  rig.source = { bvh: bvhTemplateOf(skeleton), units: 'cm', scale: 1 };
   return rig;
 }
 
