@@ -2,8 +2,10 @@
 /**
  * The tdcn-retarget command line.
  *
- *   tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units U] [--map CANON=FILEJOINT ...]
- *   tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb [--method tdcn|copy] [--model default|cmu|DIR] [--clean-feet]
+ *   tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip C] [--units U] [--map CANON=FILEJOINT ...]
+ *   tdcn-retarget retarget SRC --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb|OUT.vrma [--method tdcn|copy] [--model default|cmu|DIR] [--clean-feet]
+ *   tdcn-retarget batch SRC_DIR --target T -o OUT_DIR [--jobs N] ...
+ * SRC is any motion file the library reads (BVH, FBX, glTF/GLB with animations, VRMA), chosen by content.
  *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
@@ -19,6 +21,8 @@ import {
 import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
+import { isMainThread } from 'node:worker_threads';
+import { cmdBatch } from './batch.js';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
   addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
@@ -26,19 +30,26 @@ import {
   type CanonicalRig, type Method, type MotionSource, type NetworkRetargeter, type Units, type UnitsChoice,
 } from '../index.js';
 
-class UsageError extends Error {}
+export class UsageError extends Error {}
 
 const USAGE = `usage:
-  tdcn-retarget inspect SRC.bvh|CHARACTER.glb [--json] [--positions] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
-  tdcn-retarget retarget SRC.bvh --target TGT.bvh|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb
+  SRC: a motion file (BVH, FBX, glTF/GLB with animations, VRM Animation .vrma), read by its content
+  tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip NAME|INDEX] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
+  tdcn-retarget retarget SRC --target TGT.bvh|.fbx|.vrma|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb|OUT.vrma
+                         [--clip NAME|INDEX] (the animation of a file with several; the first by default)
                          [--method tdcn|copy] [--model default|cmu|DIR] [--window N]
                          [--clean-feet]  (planted feet pinned, no foot below the floor: leg IK after the retarget)
                          (-o OUT.glb: the character with the animation; needs a character target)
+                         (-o OUT.vrma: VRM Animation of the result, for any target)
                          [--units U] [--map Canonical=FileJoint ...]                (the source)
                          [--target-units U] [--target-map Canonical=FileJoint ...]  (a .bvh target; --target-map
                                                                                     also for a character)
                          [--force]       (allow OUT to be the source or target file)
-  tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]
+  tdcn-retarget batch SRC_DIR --target T -o OUT_DIR [--method tdcn|copy] [--model M] [--clean-feet]
+                      [--jobs N] [--format bvh|glb|vrma] [--force] [--quiet]
+                         (every motion file under SRC_DIR; N worker threads, default one per core; a rerun
+                          skips outputs newer than their source; failures are listed at the end)
+  tdcn-retarget canonical SRC --out OUT.json [--units U]
   tdcn-retarget presets`;
 
 const UNITS = ['cm', 'm', 'mm', 'inch', 'cmu'];
@@ -70,7 +81,7 @@ function parse(argv: string[], options: NonNullable<ParseArgsConfig['options']>)
 }
 
 /** An error that already names the file (printed as is). */
-class FileError extends Error {}
+export class FileError extends Error {}
 
 /** The text of a BVH file (UTF-8 or UTF-16), refusing at once a file above {@link MAX_BVH_BYTES}. */
 function readText(path: string): string {
@@ -147,7 +158,7 @@ function checkOutput(out: string, inputs: { path: string; what: string }[], forc
  * Write `text` to `path` atomically: into a temporary file in the same folder, then renamed over `path`, so an
  * interrupted or failed write (disk full, a file-size limit) leaves an existing `path` as it was.
  */
-function writeAtomic(path: string, text: string | Uint8Array): void {
+export function writeAtomic(path: string, text: string | Uint8Array): void {
   const tmp = join(dirname(resolve(path)), `.${basename(path)}.${process.pid}.${Date.now().toString(36)}.tmp`);
   try {
     writeFileSync(tmp, text, { flag: 'wx' });
@@ -168,7 +179,7 @@ function about<T>(file: string, fn: () => T): T {
   }
 }
 
-function named(file: string, e: unknown): unknown {
+export function named(file: string, e: unknown): unknown {
   if (e instanceof FileError || !(e instanceof Error) || e.message.includes(file)) return e;
   const err = new FileError(`${file}: ${e.message}`);
   return err;
@@ -220,13 +231,13 @@ async function loadCharacter(path: string, mappingOverride?: Record<string, stri
   return { bytes, resources, rig };
 }
 
-function unitsOption(v: unknown, flag = '--units'): Units | undefined {
+export function unitsOption(v: unknown, flag = '--units'): Units | undefined {
   if (v === undefined) return undefined;
   if (typeof v !== 'string' || !UNITS.includes(v)) throw new UsageError(`${flag} must be one of ${UNITS.join(', ')}`);
   return v as Units;
 }
 
-function mapOption(v: unknown, flag = '--map'): Record<string, string | null> | undefined {
+export function mapOption(v: unknown, flag = '--map'): Record<string, string | null> | undefined {
   if (!Array.isArray(v) || v.length === 0) return undefined;
   const out: Record<string, string | null> = {};
   for (const item of v as string[]) {
@@ -238,7 +249,7 @@ function mapOption(v: unknown, flag = '--map'): Record<string, string | null> | 
 }
 
 /** Read a source of any format (chosen by content); a .gltf's separate files are read next to it. */
-async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string): Promise<MotionSource> {
+export async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string): Promise<MotionSource> {
   const bytes = readLimited(path);
   const resources = /\.gltf$/i.test(path) ? gltfResources(path, bytes) : undefined;
   const clipSpec = clip === undefined ? undefined : /^\d+$/.test(clip) ? Number(clip) : clip;
@@ -395,7 +406,7 @@ async function cmdInspect(argv: string[]): Promise<void> {
   process.stdout.write(lines.join('\n') + '\n');
 }
 
-interface Target {
+export interface Target {
   rig: CanonicalRig;
   /** The character file (and a .gltf's separate files) when the target is a character. */
   character?: { bytes: Uint8Array; resources: Record<string, Uint8Array> };
@@ -404,11 +415,11 @@ interface Target {
 }
 
 /** Whether `--target` names a preset (else a .bvh or character file). */
-function isPreset(spec: string): boolean {
+export function isPreset(spec: string): boolean {
   return TARGET_PRESETS.some((p) => p.name === spec);
 }
 
-async function targetRig(spec: string, units?: Units, mappingOverride?: Record<string, string | null>): Promise<Target> {
+export async function targetRig(spec: string, units?: Units, mappingOverride?: Record<string, string | null>): Promise<Target> {
   if (isPreset(spec)) return { rig: presetRig(spec), warnings: [] };
   if (CHARACTER_FILE.test(spec)) {
     const { bytes, resources, rig } = await loadCharacter(spec, mappingOverride);
@@ -537,6 +548,14 @@ export async function main(argv: string[]): Promise<number> {
       case 'retarget': await cmdRetarget(rest); break;
       case 'canonical': await cmdCanonical(rest); break;
       case 'presets': cmdPresets(); break;
+      case 'batch': {
+        const { values, positionals } = parse(rest, {
+          target: { type: 'string', short: 't' }, out: { type: 'string', short: 'o' }, method: { type: 'string' }, model: { type: 'string' },
+          'clean-feet': { type: 'boolean' }, jobs: { type: 'string', short: 'j' }, format: { type: 'string' }, window: { type: 'string' },
+          'target-units': { type: 'string' }, 'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' }, quiet: { type: 'boolean', short: 'q' },
+        });
+        return await cmdBatch(values, positionals);
+      }
       case undefined: case '-h': case '--help': case 'help':
         process.stdout.write(USAGE + '\n');
         return cmd === undefined ? 2 : 0;
@@ -563,7 +582,8 @@ function isEntryPoint(): boolean {
     return false;
   }
 }
-const invokedDirectly = isEntryPoint();
+// A worker thread (the batch command's) shares the process's argv: only the main thread is the entry point.
+const invokedDirectly = isMainThread && isEntryPoint();
 if (invokedDirectly) {
   // A closed pipe (`| head`) ends the output quietly.
   process.stdout.on('error', (e: NodeJS.ErrnoException) => { if (e.code === 'EPIPE') process.exit(0); else throw e; });

@@ -7,7 +7,8 @@
  *                       [--window N] [--threads N] [--no-uniform] [--no-cycle] [--plots DIR] [--plot-target NAME]
  *                       [--plot-clips N] [--plots-data FILE] [--quiet]
  *
- * For every BVH under DIR (recursively; any rig the library maps, any length) and every target (the presets,
+ * For every motion file under DIR (recursively: BVH, FBX, glTF/GLB with animations, VRMA, read by importMotion;
+ * any rig the library maps, any length) and every target (the presets,
  * the skeletons of the other clips in DIR, the BVH files of a target folder), each method retargets the clip:
  * - `tdcn`: the network (public/models/default, or --model DIR), onnxruntime-web WASM under Node;
  * - `copy`: the classical reference of DESIGN.md (canonical rotations copied, root x hip-height ratio);
@@ -32,10 +33,10 @@ import { basename, dirname, join, relative, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
 import {
-  CANONICAL_JOINTS, TARGET_PRESETS, UNIFORM_SCALES, cleanFeet, copyRetarget, createRetargeter, height,
-  hipHeight as hipHeightOf, importParsedBvh, loadBundle, motionPositions, parseBvh, presetRig, rigFromBvh, scaleRig,
-  sourceFootContacts, writeBvh, type BvhFile, type CanonicalRig, type CleanFeetOptions, type ImportedClip, type Motion,
-  type Retargeter, type Skeleton, type SourceFootContacts,
+  CANONICAL_JOINTS, TARGET_PRESETS, UNIFORM_SCALES, createRetargeter, decodeBvhBytes, height, hipHeight as hipHeightOf,
+  importMotion, loadBundle, motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, scaleRig, sourceFootContacts,
+  writeBvh, type BvhFile, type CanonicalRig, type CleanFeetOptions, type Method as PipelineMethod, type Motion,
+  type MotionSource, type NetworkRetargeter, type RetargetResult, type Retargeter, type Skeleton, type SourceFootContacts,
 } from '../../src/index.js';
 import {
   definitions, pairContext, pairMetrics, scaledSkeleton, summariseBy, summariseMethods, type ClipRow, type MethodSummary,
@@ -123,11 +124,24 @@ export interface EvaluateReport {
   plots?: PlotSeries[];
 }
 
-interface Source { file: string; imp: ImportedClip; text: string }
+/** A source clip: the neutral source, and for a BVH file its text (the three.js baselines read BVH only). */
+interface Source { file: string; imp: MotionSource; text: string | null }
 interface Target extends TargetInfo { rig: CanonicalRig }
+
+/** The motion files `--sources` reads (every format importMotion reads; a .glb without animation is left out by its reader). */
+export const MOTION_FILE = /\.(bvh|fbx|glb|gltf|vrma)$/i;
 
 /** Every *.bvh under a folder (sorted), or the file itself. */
 export function listBvh(path: string): string[] {
+  return listFiles(path, /\.bvh$/i);
+}
+
+/** Every motion file under a folder (sorted), or the file itself. */
+export function listMotionFiles(path: string): string[] {
+  return listFiles(path, MOTION_FILE);
+}
+
+function listFiles(path: string, pattern: RegExp): string[] {
   const st = statSync(path);
   if (st.isFile()) return [path];
   const out: string[] = [];
@@ -135,7 +149,7 @@ export function listBvh(path: string): string[] {
     for (const e of readdirSync(d, { withFileTypes: true }).sort((a, b) => a.name.localeCompare(b.name))) {
       const p = join(d, e.name);
       if (e.isDirectory()) walk(p);
-      else if (/\.bvh$/i.test(e.name)) out.push(p);
+      else if (pattern.test(e.name)) out.push(p);
     }
   };
   walk(path);
@@ -164,19 +178,34 @@ function label(root: string, path: string): string {
   return statSync(root).isFile() ? basename(path) : relative(root, path).split('\\').join('/');
 }
 
-function loadSources(dir: string, maxFrames: number | undefined, skipped: SkippedEntry[], log: (s: string) => void): Source[] {
+/** The first `n` frames of a motion. */
+function cutMotion(m: Motion, n: number): Motion {
+  if (m.frameCount <= n) return m;
+  const J = m.skeleton.names.length;
+  return {
+    ...m, frameCount: n, rotations: m.rotations.slice(0, n * J * 4), rootPositions: m.rootPositions.slice(0, n * 3),
+    translations: m.translations?.slice(0, n * J * 3),
+  };
+}
+
+async function loadSources(dir: string, maxFrames: number | undefined, skipped: SkippedEntry[], log: (s: string) => void): Promise<Source[]> {
   const out: Source[] = [];
-  for (const path of listBvh(dir)) {
+  for (const path of listMotionFiles(dir)) {
     const file = label(dir, path);
     try {
-      const text = readFileSync(path, 'utf8');
-      let bvh = parseBvh(text, { fileName: file });
-      const cut = maxFrames !== undefined && bvh.frameCount > maxFrames;
-      if (cut) bvh = cutBvh(bvh, maxFrames);
-      const imp = importParsedBvh(bvh, { fileName: file });
+      const bytes = new Uint8Array(readFileSync(path));
+      let imp = await importMotion(bytes, { fileName: file });
+      let text: string | null = null;
+      if (imp.bvh) {
+        const cut = maxFrames !== undefined && imp.bvh.frameCount > maxFrames;
+        text = cut ? writeBvh(cutBvh(imp.bvh, maxFrames)) : decodeBvhBytes(bytes);
+      }
+      if (maxFrames !== undefined && imp.clip.frameCount > maxFrames) {
+        imp = { ...imp, clip: cutMotion(imp.clip, maxFrames), fileMotion: cutMotion(imp.fileMotion, maxFrames) };
+      }
       if (imp.clip.frameCount < 3) throw new Error(`${file}: ${imp.clip.frameCount} frames; at least 3 are needed`);
-      out.push({ file, imp, text: cut ? writeBvh(bvh) : text });
-      log(`source ${file}: ${imp.clip.frameCount} frames at ${+imp.clip.fps.toFixed(3)} fps, ${imp.units}`);
+      out.push({ file, imp, text });
+      log(`source ${file}: ${imp.format}, ${imp.clip.frameCount} frames at ${+imp.clip.fps.toFixed(3)} fps, ${imp.units}`);
     } catch (e) {
       skipped.push({ file, reason: reason(e) });
       log(`skipped ${file}: ${reason(e)}`);
@@ -269,13 +298,16 @@ function plotSeries(src: Source, target: string, ctx: PairContext, outputs: Reco
   return { file: src.file, target, fps: ctx.fps, frames: F, root, foot, contacts, heights: { source: ctx.sourceHeight, target: ctx.targetHeight } };
 }
 
-/** Run the evaluation (see the module notes). */
+/**
+ * Run the evaluation (see the module notes). Every method goes through the library's one pipeline
+ * (`retargetMotion`); the three.js baselines are the exception, as they are the outside reference.
+ */
 export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport> {
   const t0 = performance.now();
   const log = opts.log ?? (() => {});
   const methods = [...(opts.methods ?? ALL_METHODS)];
   const skipped: SkippedEntry[] = [];
-  const sources = loadSources(opts.sources, opts.maxFrames, skipped, log);
+  const sources = await loadSources(opts.sources, opts.maxFrames, skipped, log);
   const targets = loadTargets(opts.targets ?? ['presets', 'sources'], sources, skipped);
   const scales = opts.uniform === false ? [] : [...(opts.scales ?? UNIFORM_SCALES)];
   const doCycle = opts.cycle !== false;
@@ -307,7 +339,8 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
     let three: ThreeSource | null = null;
     let threeError: string | null = null;
     if (methods.some((m) => m.startsWith('three'))) {
-      try { three = loadThreeSource(src.text, src.imp.rig, src.imp.scale, [clip.rootPositions[0], clip.rootPositions[1], clip.rootPositions[2]]); } catch (e) { threeError = reason(e); }
+      if (src.text === null) threeError = `the three.js baselines read BVH sources only (this is ${src.imp.format})`;
+      else try { three = loadThreeSource(src.text, src.imp.rig, src.imp.scale, [clip.rootPositions[0], clip.rootPositions[1], clip.rootPositions[2]]); } catch (e) { threeError = reason(e); }
     }
     type Job = { target: string; kind: 'target' | 'uniform'; scale?: number; skeleton: Skeleton; rig: CanonicalRig };
     const jobs: Job[] = [];
@@ -325,31 +358,35 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
       contacts = ctx.contacts;
       feet ??= sourceFootContacts(clip, sourcePositions, contacts);
       const outputs: Record<string, Float32Array> = {};
-      let tdcnRun: { motion: Motion; ms: number } | null = null; // shared by tdcn and tdcn-clean
-      const runTdcn = async () => (tdcnRun ??= await retargeter!.retarget(clip, job.skeleton, { windowSize: opts.window }));
+      // The network runs once per pair: tdcn and tdcn-clean share its output through this cache.
+      let tdcnRun: Promise<RetargetResult> | null = null;
+      const network: NetworkRetargeter = { retarget: (c, t, o) => (tdcnRun ??= retargeter!.retarget(c, t, o)) };
+      const run = (method: PipelineMethod, clean: boolean) => retargetMotion(clip, job.skeleton, {
+        method, retargeter: network, window: opts.window, cleanFeet: clean ? (opts.cleanFeet ?? true) : false, contacts: feet,
+      });
       for (const method of methods) {
         const label = { file: src.file, target: job.target, method };
         try {
-          const ta = performance.now();
           let positions: Float32Array;
           let cycle: Float32Array | null = null;
           let ms: number;
           if (method === 'copy') {
-            copyRetarget(clip, job.skeleton); // timed again here; ctx holds the same result (the reference)
+            const r = await run('copy', false); // timed again here; ctx holds the same result (the reference)
             positions = ctx.refPositions;
-            ms = performance.now() - ta;
-            if (doCycle && job.kind === 'target') cycle = motionPositions(copyRetarget(ctx.copy, clip.skeleton));
+            ms = r.ms;
+            if (doCycle && job.kind === 'target') cycle = motionPositions((await retargetMotion(ctx.copy, clip.skeleton, { method: 'copy' })).motion);
           } else if (method === 'copy-clean' || method === 'tdcn-clean') {
-            const base = method === 'copy-clean' ? { motion: ctx.copy, ms: 0 } : await runTdcn();
-            const tl = performance.now();
-            positions = motionPositions(cleanFeet(base.motion, feet!, opts.cleanFeet));
-            ms = base.ms + (performance.now() - tl);
+            const ran = tdcnRun !== null, tl = performance.now();
+            const r = await run(method === 'copy-clean' ? 'copy' : 'tdcn', true);
+            positions = motionPositions(r.motion);
+            // the method plus the clean-up; a network output computed earlier for `tdcn` counts with its own time
+            ms = performance.now() - tl + (method === 'tdcn-clean' && ran ? r.ms : 0);
           } else if (method === 'tdcn') {
-            const r = await runTdcn();
+            const r = await run('tdcn', false);
             positions = motionPositions(r.motion);
             ms = r.ms;
             if (doCycle && job.kind === 'target') {
-              const back = await retargeter!.retarget(r.motion, clip.skeleton, { windowSize: opts.window });
+              const back = await retargetMotion(r.motion, clip.skeleton, { method: 'tdcn', retargeter: retargeter!, window: opts.window });
               cycle = motionPositions(back.motion);
             }
           } else {
@@ -388,7 +425,7 @@ export async function runEvaluate(opts: EvaluateOptions): Promise<EvaluateReport
     skipped,
     sources: sources.map((s) => ({
       file: s.file, frames: s.imp.clip.frameCount, fps: round(s.imp.clip.fps, 4), units: s.imp.units,
-      joints: s.imp.bvh.joints.length, virtual: s.imp.rig.report.virtual, height: round(height(s.imp.clip.skeleton), 3),
+      format: s.imp.format, joints: s.imp.fileMotion.skeleton.names.length, virtual: s.imp.rig.report.virtual, height: round(height(s.imp.clip.skeleton), 3),
     })),
     targets: targets.map(({ rig: _rig, ...t }) => ({ ...t, height: round(t.height, 3), hipHeight: round(t.hipHeight, 3) })),
     per_target: summariseBy(rows, 'target', methods),
