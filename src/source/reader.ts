@@ -19,6 +19,8 @@ export interface ReadOptions {
   maxFrames?: number;
   /** The separate files a .gltf names by relative URI (name -> bytes). */
   resources?: Record<string, Uint8Array>;
+  /** Frame rate (frames per second) for formats that store none (ASF/AMC: 120 by default, CMU's capture rate). */
+  fps?: number;
 }
 
 /** What a reader returns: the file's skeleton and motion, before mapping. */
