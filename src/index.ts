@@ -39,6 +39,11 @@ export { importMotion, SourceError, READABLE_FORMATS, type ImportMotionOptions }
 export { sourceFromRead, type FinishOptions } from './source/finish.js';
 export { bvhTemplateOf } from './bvh/template.js';
 
+// ASF/AMC (Acclaim skeleton + motion, e.g. the CMU database): a pair of files, so its own entry.
+export { AsfError } from './asf/errors.js';
+export { readAsfAmc, AMC_DEFAULT_FPS, type AsfReadOptions } from './asf/read.js';
+export { importAsfAmc, type ImportAsfAmcOptions } from './source/asf.js';
+
 // Math: quaternions (w, x, y, z), forward kinematics, rotation fitting.
 export {
   qmul, qrot, qconj, qinv, qnormalize, QUAT_IDENTITY, qfromAxisAngle, qfromUnitVectors, qslerpAt, qfromEulerDeg,

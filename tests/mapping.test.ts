@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import { importBvh, mapJoints, MappingError, normaliseJointName, CANONICAL_JOINTS } from '../src/index.js';
-import { humanoid, rigBvh, RIG_FAMILIES } from './helpers/rigs.js';
+import { humanoid, rigBvh, RIG_FAMILIES, type RigNode } from './helpers/rigs.js';
 import { dataFile } from './helpers/data.js';
 
 
@@ -67,6 +67,32 @@ describe('mapping of the real training rigs', () => {
     expect(r.mapping).toMatchObject({ Hips: 'pelvis', Spine: 'spine', Spine2: 'spine.001', Neck: 'neck', Head: 'face', LeftUpLeg: 'thigh.L', LeftArm: 'upper_arm.L', LeftShoulder: 'shoulder.L' });
     expect(r.ignored).toEqual(['pelvis.L', 'pelvis.R']);
     expect(r.lossy.map((l) => l.joint)).toEqual(['thigh.L', 'thigh.R']);
+  });
+});
+
+describe('mapping of Acclaim ASF bone names (CMU ASF/AMC)', () => {
+  /** The CMU ASF layout: a joint per bone at the bone's start (src/asf/read.ts), lower-case Acclaim names. */
+  function acclaimRig(): RigNode {
+    const leg = (s: 'l' | 'r', x: number): RigNode => [`${s}hipjoint`, [0, 0, 0], [[`${s}femur`, [x, -10, 5], [[`${s}tibia`, [0, -40, 0], [[`${s}foot`, [0, -40, 0], [[`${s}toes`, [0, -5, 12]]]]]]]]]];
+    const arm = (s: 'l' | 'r', x: number): RigNode => [`${s}clavicle`, [0, 12, 0], [[`${s}humerus`, [15 * x, 5, 0], [[`${s}radius`, [28 * x, 0, 0], [[`${s}wrist`, [20 * x, 0, 0], [[`${s}hand`, [10 * x, 0, 0], [[`${s}fingers`, [4 * x, 0, 0]], [`${s}thumb`, [3 * x, 0, 3]]]]]]]]]]]];
+    return ['root', [0, 95, 0], [leg('l', 8), leg('r', -8), ['lowerback', [0, 0, 0], [['upperback', [0, 12, 0], [['thorax', [0, 12, 0], [
+      ['lowerneck', [0, 12, 0], [['upperneck', [0, 10, 0], [['head', [0, 10, 0]]]]]], arm('l', 1), arm('r', -1)]]]]]]]];
+  }
+  it('tibia is the knee, radius the elbow, and the wrist (not the palm joint `hand`) the hand', () => {
+    const r = importBvh(rigBvh(acclaimRig()), { fileName: 'acclaim.bvh', units: 'cm' }).rig.report;
+    expect(r.virtual).toEqual([]);
+    expect(r.mapping).toMatchObject({
+      Hips: 'root', Spine: 'lowerback', Spine1: 'upperback', Spine2: 'thorax', Neck: 'lowerneck', Head: 'head',
+      LeftUpLeg: 'lfemur', LeftLeg: 'ltibia', LeftFoot: 'lfoot', LeftToeBase: 'ltoes', RightLeg: 'rtibia',
+      LeftShoulder: 'lclavicle', LeftArm: 'lhumerus', LeftForeArm: 'lradius', LeftHand: 'lwrist', RightHand: 'rwrist',
+    });
+    expect(r.collapsed).toEqual(['lhipjoint', 'rhipjoint', 'upperneck']);
+    expect(r.ignored).toEqual(['lhand', 'lfingers', 'lthumb', 'rhand', 'rfingers', 'rthumb']);
+  });
+  it('the wrist rule is for radius arms only: forearm -> wrist -> hand keeps the joint named hand', () => {
+    const text = rigBvh(acclaimRig()).replace(/radius/g, 'forearm');
+    const r = importBvh(text, { fileName: 'x.bvh', units: 'cm' }).rig.report;
+    expect(r.mapping).toMatchObject({ LeftForeArm: 'lforearm', LeftHand: 'lhand', RightHand: 'rhand' });
   });
 });
 

@@ -51,12 +51,19 @@ type Side = 'L' | 'R';
 
 /** Base names (side removed) of each anchor, by preference. */
 const SIDE_ALIASES = {
-  knee: ['leg', 'knee', 'shin', 'calf', 'lowerleg', 'lowleg', 'loleg', 'shinbend'],
+  // 'tibia', 'radius': the Acclaim ASF names (CMU: lfemur ltibia lfoot ltoes, lhumerus lradius lwrist lhand).
+  knee: ['leg', 'knee', 'shin', 'calf', 'lowerleg', 'lowleg', 'loleg', 'shinbend', 'tibia'],
   foot: ['foot', 'ankle'],
   toe: ['toebase', 'toe', 'toes', 'ball', 'toe0', 'toe1', 'toes0', 'foottoe'],
-  elbow: ['forearm', 'elbow', 'lowerarm', 'lowarm', 'loarm', 'forearmbend'],
+  elbow: ['forearm', 'elbow', 'lowerarm', 'lowarm', 'loarm', 'forearmbend', 'radius'],
   hand: ['hand', 'wrist'],
 } as const;
+/**
+ * An Acclaim (ASF) arm, whose elbow is a `radius`, runs radius -> wrist -> hand with the `hand` joint at the
+ * END of the wrist bone (the palm): there the wrist is the hand joint, as in CMU's own BVH conversion
+ * (its LeftHand sits where lradius ends).
+ */
+const ACCLAIM_HAND_ALIASES = ['wrist', 'hand'] as const;
 const HIPS_ALIASES = ['hips', 'pelvis', 'hip', 'hipsroot', 'root'];
 const HEAD_ALIASES = ['head', 'face', 'skull', 'headtop'];
 
@@ -191,7 +198,8 @@ export function mapJoints(
     const elbow = findSided(h, below, SIDE_ALIASES.elbow, side);
     if (elbow < 0) fail(`no ${prefix.toLowerCase()} elbow found (a joint named like ${prefix}ForeArm, ${side}Elbow, forearm.${side})`);
     const arm = h.parents[elbow];
-    let hand = findSided(h, descendants(h, elbow), SIDE_ALIASES.hand, side);
+    const acclaim = sideMatch(h.norm[elbow], 'radius') === side;
+    let hand = findSided(h, descendants(h, elbow), acclaim ? ACCLAIM_HAND_ALIASES : SIDE_ALIASES.hand, side);
     if (hand < 0) hand = h.children[elbow][0] ?? -1;
     m.set(`${prefix}Arm`, arm);
     m.set(`${prefix}ForeArm`, elbow);
