@@ -23,8 +23,9 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
 import { cmdBatch } from './batch.js';
+import { AsfPairError, loadAsfAmc, type AsfPair } from './asf.js';
 import {
-  BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
+  AsfError, BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
   addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
   motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, rigFromGltf, sniffFormat, writeVrma,
   type CanonicalRig, type Method, type MotionSource, type NetworkRetargeter, type Units, type UnitsChoice,
@@ -33,7 +34,9 @@ import {
 export class UsageError extends Error {}
 
 const USAGE = `usage:
-  SRC: a motion file (BVH, FBX, glTF/GLB with animations, VRM Animation .vrma), read by its content
+  SRC: a motion file (BVH, FBX, glTF/GLB with animations, VRM Animation .vrma), read by its content,
+       or an ASF/AMC pair: CLIP.amc --asf SKEL.asf (or SKEL.asf --amc CLIP.amc, told apart by content; an
+       AMC alone takes the one .asf in its folder); inspect, retarget and canonical take --asf/--amc
   tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip NAME|INDEX] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
   tdcn-retarget retarget SRC --target TGT.bvh|.fbx|.vrma|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb|OUT.vrma
                          [--clip NAME|INDEX] (the animation of a file with several; the first by default)
@@ -248,17 +251,30 @@ export function mapOption(v: unknown, flag = '--map'): Record<string, string | n
   return out;
 }
 
-/** Read a source of any format (chosen by content); a .gltf's separate files are read next to it. */
-export async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string): Promise<MotionSource> {
+/**
+ * Read a source of any format (chosen by content); a .gltf's separate files are read next to it; an ASF/AMC
+ * pair's other half comes from `pair` (`--asf`/`--amc`, see src/cli/asf.ts).
+ */
+export async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string, pair?: AsfPair): Promise<MotionSource> {
   const bytes = readLimited(path);
   const resources = /\.gltf$/i.test(path) ? gltfResources(path, bytes) : undefined;
   const clipSpec = clip === undefined ? undefined : /^\d+$/.test(clip) ? Number(clip) : clip;
   try {
+    if (pair?.asf !== undefined || pair?.amc !== undefined || sniffFormat(bytes).format === 'asf-amc') {
+      const note = (line: string) => process.stderr.write(`tdcn-retarget: ${line}\n`);
+      return await loadAsfAmc(path, bytes, pair ?? {}, readLimited, note, units, map)
+        .catch((e) => { throw e instanceof AsfError || e instanceof AsfPairError ? new FileError(e.message) : e; });
+    }
     return await importMotion(bytes, { fileName: path, units, map, clip: clipSpec, resources });
   } catch (e) {
     throw named(path, e);
   }
 }
+
+/** `--asf` / `--amc` as given (the other half of an ASF/AMC pair). */
+const pairOf = (v: Values): AsfPair => ({ asf: v.asf as string | undefined, amc: v.amc as string | undefined });
+/** The pair's other half as an input file (never to be overwritten). */
+const pairInputs = (v: Values) => [v.asf, v.amc].filter((p): p is string => typeof p === 'string').map((path) => ({ path, what: 'source' }));
 
 /** Print the reader's warnings (e.g. frame lines beyond `Frames:` that were not read). */
 function printWarnings(warnings: readonly string[]): void {
@@ -350,17 +366,17 @@ function isStillCharacter(path: string): boolean {
 async function cmdInspect(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     json: { type: 'boolean' }, positions: { type: 'boolean' }, units: { type: 'string' }, map: { type: 'string', multiple: true },
-    clip: { type: 'string' },
+    clip: { type: 'string' }, asf: { type: 'string' }, amc: { type: 'string' },
   });
   if (positionals.length !== 1) throw new UsageError('inspect takes one motion or character file');
   if (isStillCharacter(positionals[0])) {
     if (values.positions) throw new UsageError('--positions needs a motion; this character has no animation');
     return inspectCharacter(positionals[0], !!values.json, mapOption(values.map));
   }
-  const imp = await load(positionals[0], unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
+  const imp = await load(positionals[0], unitsOption(values.units), mapOption(values.map), values.clip as string | undefined, pairOf(values));
   const { clip, rig } = imp;
   const info = {
-    file: positionals[0],
+    file: imp.fileName,
     format: imp.format,
     clips: imp.clips,
     clip: imp.clips[imp.clipIndex],
@@ -454,6 +470,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
     model: { type: 'string' }, units: { type: 'string' }, window: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
     'clean-feet': { type: 'boolean' }, 'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
     'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' }, clip: { type: 'string' },
+    asf: { type: 'string' }, amc: { type: 'string' },
   });
   if (values['lock-feet']) throw new UsageError('--lock-feet was replaced by --clean-feet (contact-aware leg IK; see README.md)');
   if (positionals.length !== 1) throw new UsageError('retarget takes one source motion file');
@@ -481,8 +498,8 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const sourcePath = positionals[0];
   const targetUnits = unitsOption(values['target-units'], '--target-units');
   const targetMap = mapOption(values['target-map'], '--target-map');
-  checkOutput(out, [{ path: sourcePath, what: 'source' }, ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
-  const src = await load(sourcePath, unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
+  checkOutput(out, [{ path: sourcePath, what: 'source' }, ...pairInputs(values), ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
+  const src = await load(sourcePath, unitsOption(values.units), mapOption(values.map), values.clip as string | undefined, pairOf(values));
   const target = await targetRig(targetSpec, targetUnits, targetMap);
   const rig = target.rig;
   printWarnings([...src.warnings, ...target.warnings]);
@@ -515,17 +532,19 @@ async function cmdRetarget(argv: string[]): Promise<void> {
 }
 
 async function cmdCanonical(argv: string[]): Promise<void> {
-  const { values, positionals } = parse(argv, { out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' } });
+  const { values, positionals } = parse(argv, {
+    out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' }, asf: { type: 'string' }, amc: { type: 'string' },
+  });
   if (positionals.length !== 1) throw new UsageError('canonical takes one motion file');
   if (!values.out) throw new UsageError('canonical needs --out OUT.json');
-  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
-  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined);
+  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }, ...pairInputs(values)], false);
+  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined, pairOf(values));
   printWarnings(imp.warnings);
   const { clip, rig } = imp;
   const offsets = Array.from(clip.skeleton.offsets);
   offsets[0] = offsets[1] = offsets[2] = 0;
   const json = {
-    file: positionals[0], fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
+    file: imp.fileName, fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
     report: rig.report, joints: clip.skeleton.names, parents: Array.from(clip.skeleton.parents), offsets,
     rotations: Array.from(clip.rotations), root: Array.from(clip.rootPositions),
     filePositions: Array.from(canonicalJointPositions(imp)),
