@@ -30,7 +30,7 @@ export interface AsfBone {
   direction: [number, number, number];
   /** Length in file units. */
   length: number;
-  /** The local frame C as Euler angles `[3]` in radians, applied in `axisOrder` (e.g. 'XYZ': X first). */
+  /** The local frame C as Euler angles `[3]` about x, y, z in radians, applied in `axisOrder` (e.g. 'XYZ': x first). */
   axis: [number, number, number];
   axisOrder: string;
   /** The bone's AMC values in this order (empty for a bone that does not move). */
@@ -49,7 +49,7 @@ export interface AsfRoot {
   axisOrder: string;
   /** Rest position `[3]` in file units. */
   position: [number, number, number];
-  /** Rest orientation `[3]` in radians, applied in `axisOrder`. */
+  /** Rest orientation `[3]`: angles about x, y, z in radians, applied in `axisOrder`. */
   orientation: [number, number, number];
 }
 
@@ -75,7 +75,8 @@ export function asfLines(text: string): Line[] {
   const out: Line[] = [];
   const raw = text.split(/\r\n|\r|\n/);
   for (let i = 0; i < raw.length; i++) {
-    const t = raw[i].replace(/#.*$/, '').trim();
+    // The spec makes commas (and parentheses, kept here for `limits`) whitespace.
+    const t = raw[i].replace(/#.*$/, '').replace(/,/g, ' ').trim();
     if (t) out.push({ n: i + 1, words: t.split(/\s+/), text: t });
   }
   return out;

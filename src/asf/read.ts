@@ -5,7 +5,8 @@
  * The ASF/AMC rules (world frame = the ASF's, Y up, right-handed, which is also the library's):
  *   rest pose: every bone b points along `direction_b` (world) with length `length_b`; its children start at
  *     its end; the root's children start at the root;
- *   C_b = Euler(axis_b) in the axis order (e.g. `XYZ`: X applied first, C = Rz Ry Rx);
+ *   C_b = Euler(axis_b): the three angles are about x, y, z, applied in the axis order (`XYZ`: x first, about
+ *     the fixed axes, so C = Rz Ry Rx; CMU writes XYZ everywhere);
  *   M_b = the AMC values as rotations applied in the dof order (`rx ry rz`: M = Rz Ry Rx);
  *   world rotation W_b = W_parent * C_b * M_b * C_b^-1 (W_root = C_root M_root C_root^-1 with C_root from
  *     `orientation`), and end_b = start_b + W_b * direction_b * length_b.
@@ -149,7 +150,9 @@ function buildMotion(skel: AsfSkeleton, amc: ReturnType<typeof parseAmc>, scale:
   const frames = names.map((name) => {
     const b = name === 'root' ? null : bone.get(name)!;
     const order = b ? b.axisOrder : skel.root.axisOrder;
-    const C = appliedInOrder(Array.from(order, axisIndex), b ? b.axis : skel.root.orientation);
+    // The three angles are about x, y and z; the order says which is applied first.
+    const angles3 = b ? b.axis : skel.root.orientation, seq = Array.from(order, axisIndex);
+    const C = appliedInOrder(seq, seq.map((a) => angles3[a]));
     const dofs: AsfDof[] = b ? b.dof : skel.root.order;
     const rot = dofs.map((d, i) => ({ axis: axisIndex(d[1]), i })).filter((_, i) => dofs[i].startsWith('r'));
     return { C, Ci: conj(C), rot, start: col.get(name) ?? -1 };
