@@ -18,6 +18,12 @@ For each BVH file:
    (rotations (F, 22, 4) float32, root (F, 3) float32, offsets (22, 3) float32, fps, source);
 4. `<out>/index.json` gets the per-file report.
 
+ASF/AMC sources (e.g. the CMU database's own files): FILES may be AMC clips with `--asf SKEL.asf` (else the
+one .asf in each clip's folder) or folders (`prepare /work/shared/data/cmu-asfamc`: every subject folder's
+.amc clips with its .asf). The canonical command reads the pair (`canonical CLIP.amc --asf SKEL.asf`), and the
+boundary check reads it again with training/asf.py (rotation matrices, written apart from src/asf/); same
+tolerance as for BVH. AMC files store no frame rate: 120 fps (CMU's) is assumed.
+
 Without FILES the files come from `<data>/SOURCES.json` (written by `fetch`): the training files go to
 `<out>/`, the unseen evaluation clips (use `eval-unseen`, e.g. Boxing_Toes.bvh) to `<out>/eval/` so a loader
 globbing `<out>/*.npz` never trains on them. Without SOURCES.json every `*.bvh` in `<data>` is a training file.
@@ -38,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .asf import AsfError, read_asf_amc
 from .bvh import UNIT_SCALES, Bvh, BvhError, descendants, local_transforms, read_bvh
 from .contract import CANONICAL
 from .geometry.fk import forward_kinematics_np
@@ -82,10 +89,13 @@ def canonical_command(repo: Path = REPO) -> list[str]:
     return [node, str(tsx), str(main_ts), "canonical"]
 
 
-def run_canonical(bvh_path: Path, out_json: Path, units: str | None = None, timeout: float = 900.0) -> dict:
-    """Run the TypeScript `canonical` command on one file and return the canonical clip file it wrote
-    (docs/ARCHITECTURE.md, "The canonical clip file")."""
+def run_canonical(bvh_path: Path, out_json: Path, units: str | None = None, timeout: float = 900.0,
+                  asf: Path | None = None) -> dict:
+    """Run the TypeScript `canonical` command on one file (an AMC clip with its ``asf`` skeleton) and return the
+    canonical clip file it wrote (docs/ARCHITECTURE.md, "The canonical clip file")."""
     cmd = canonical_command() + [str(bvh_path), "--out", str(out_json)]
+    if asf is not None:
+        cmd += ["--asf", str(asf)]
     if units:
         cmd += ["--units", units]
     try:
@@ -140,7 +150,22 @@ def file_positions(bvh: Bvh, position_channels: str = "auto") -> np.ndarray:
 
 
 def check_against_file(doc: dict, bvh) -> dict:
-    """Compare the canonical clip with the file's own FK. Returns the check report (errors in cm)."""
+    """Compare the canonical clip with the BVH file's own FK. Returns the check report (errors in cm)."""
+    # joints whose per-frame translations vary (replaced by their mean by the canonicaliser)
+    _, trans = local_transforms(bvh)
+    moving = []
+    for j in range(1, bvh.joint_count):
+        dev = np.abs(trans[:, j] - trans[:, j].mean(axis=0)).max() if bvh.frame_count else 0.0
+        if dev > TRANSLATION_STILL_CM:
+            moving.append((bvh.names[j], float(dev)))
+    return check_positions(doc, bvh, file_positions(bvh), moving)
+
+
+def check_positions(doc: dict, rig, file_pos: np.ndarray, moving: list[tuple[str, float]] = ()) -> dict:
+    """Compare the canonical clip with the file's own world positions ``file_pos (F, J, 3)`` cm of the joints
+    of ``rig`` (``names``, ``parents``, ``frame_count``, ``index(name)``: a BVH file, or an ASF/AMC pair read by
+    training/asf.py); ``moving``: (joint, cm) of joints whose translations vary. Returns the check report."""
+    bvh = rig
     c = canonical_arrays(doc)
     if c["frames"] != bvh.frame_count:
         raise PrepareError(f"the canonical clip has {c['frames']} frames, the file {bvh.frame_count}")
@@ -149,14 +174,6 @@ def check_against_file(doc: dict, bvh) -> dict:
         raise PrepareError("the canonical JSON's joints/parents are not the canonical skeleton's")
     mapping = doc["report"]["mapping"]
     lossy = [e["joint"] for e in doc["report"].get("lossy", [])]
-    file_pos = file_positions(bvh)
-    # joints whose per-frame translations vary (replaced by their mean by the canonicaliser)
-    _, trans = local_transforms(bvh)
-    moving = []
-    for j in range(1, bvh.joint_count):
-        dev = np.abs(trans[:, j] - trans[:, j].mean(axis=0)).max() if bvh.frame_count else 0.0
-        if dev > TRANSLATION_STILL_CM:
-            moving.append((bvh.names[j], float(dev)))
     approx: set[int] = set()
     for name in lossy:
         if name not in bvh.names:
@@ -206,20 +223,26 @@ def check_against_file(doc: dict, bvh) -> dict:
 
 
 def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | None = None,
-                 canonical_fn=run_canonical, tolerance: float = TOLERANCE_CM) -> dict:
-    """Prepare one BVH file into ``out_dir/<stem>.npz`` at ``fps``; returns its index.json entry (the boundary
-    check's errors in cm). Raises PrepareError/BvhError on failure."""
+                 canonical_fn=run_canonical, tolerance: float = TOLERANCE_CM, asf: Path | None = None) -> dict:
+    """Prepare one BVH file (or one AMC clip of the ASF skeleton ``asf``) into ``out_dir/<stem>.npz`` at ``fps``;
+    returns its index.json entry (the boundary check's errors in cm). Raises PrepareError/BvhError/AsfError on
+    failure. An AMC is checked against training/asf.py's reading of the pair (its own rotation-matrix FK)."""
     bvh_path = Path(bvh_path)
     out_dir = Path(out_dir)
     t0 = time.time()
     with tempfile.TemporaryDirectory(prefix="tdcn-prepare-") as tmp:
-        doc = canonical_fn(bvh_path, Path(tmp) / (bvh_path.stem + ".json"), units)
+        json_path = Path(tmp) / (bvh_path.stem + ".json")
+        doc = canonical_fn(bvh_path, json_path, units) if asf is None else canonical_fn(bvh_path, json_path, units, asf=asf)
     t_canon = time.time() - t0
     scale = float(doc.get("scale", 1.0))
     if units is not None and abs(scale - UNIT_SCALES[units]) > 1e-9 * UNIT_SCALES[units]:
         raise PrepareError(f"asked for units '{units}' (scale {UNIT_SCALES[units]}), the canonical command used {scale}")
-    bvh = read_bvh(bvh_path, scale=scale)
-    check = check_against_file(doc, bvh)
+    if asf is None:
+        bvh = read_bvh(bvh_path, scale=scale)
+        check = check_against_file(doc, bvh)
+    else:
+        bvh = read_asf_amc(asf, bvh_path, scale=scale)
+        check = check_positions(doc, bvh, bvh.positions)
     if check["maxPositionErrorCm"] > tolerance:
         raise PrepareError(
             f"the canonical clip does not reproduce the file: max world position error "
@@ -231,7 +254,7 @@ def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | 
             f"{check['filePositionsErrorCm']:.3g} cm at {check['worstFilePositionsJoint']} (tolerance {tolerance} cm)"
         )
     c = canonical_arrays(doc)
-    fps_src = snap_fps(float(doc.get("fps") or bvh.fps))
+    fps_src = snap_fps(float(doc.get("fps") or getattr(bvh, "fps", 0.0)))
     rot, root = resample_clip(c["rotations"], c["root"], fps_src, float(fps))
     rot = standardize_quaternion_np(qnormalize_np(rot))
     offsets = c["offsets"].copy()
@@ -249,6 +272,7 @@ def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | 
     rep = doc.get("report", {})
     return {
         "source": bvh_path.name,
+        **({"skeleton": str(asf)} if asf is not None else {}),
         "file": npz.name,
         "status": "ok",
         "units": doc.get("units"),
@@ -282,6 +306,34 @@ def default_files(data_dir: Path) -> list[tuple[Path, str]]:
     return [(p, "train") for p in sorted(data_dir.glob("*.bvh"))]
 
 
+def asf_amc_jobs(paths: list[Path], asf: Path | None = None) -> list[tuple[Path, str, Path | None]]:
+    """(path, use, skeleton) for the FILES of the command line: a ``.amc`` clip takes ``asf`` when given, else
+    the one ``.asf`` in its folder; a folder is an ASF/AMC folder (its ``.amc`` files with its one ``.asf``) or a
+    folder of such subject folders (e.g. the CMU layout ``01/01.asf``, ``01/01_01.amc``); anything else is a
+    BVH file (skeleton None). Raises PrepareError for an AMC or a folder without exactly one ASF."""
+
+    def one_asf(folder: Path, what: str) -> Path:
+        found = sorted(folder.glob("*.asf")) + sorted(p for p in folder.glob("*.ASF") if p.suffix == ".ASF")
+        if len(found) != 1:
+            raise PrepareError(f"{what}: its folder {folder} has {len(found)} .asf files, not one (give the skeleton with --asf)")
+        return found[0]
+
+    jobs: list[tuple[Path, str, Path | None]] = []
+    for p in paths:
+        if p.is_dir():
+            subjects = [p] if any(p.glob("*.amc")) else sorted(d for d in p.iterdir() if d.is_dir() and any(d.glob("*.amc")))
+            if not subjects:
+                raise PrepareError(f"{p}: a folder with no .amc clips (nor subject folders holding them)")
+            for d in subjects:
+                skel = asf if asf is not None else one_asf(d, str(d))
+                jobs += [(a, "train", skel) for a in sorted(d.glob("*.amc"))]
+        elif p.suffix.lower() == ".amc":
+            jobs.append((p, "train", asf if asf is not None else one_asf(p.parent, str(p))))
+        else:
+            jobs.append((p, "train", None))
+    return jobs
+
+
 def _load_index(path: Path) -> dict:
     if path.is_file():
         try:
@@ -299,7 +351,10 @@ def main_prepare(argv: list[str] | None = None) -> int:
         prog="python -m training prepare",
         description="BVH files -> canonical clips at the model fps (npz + index.json), checked against the file's own FK.",
     )
-    ap.add_argument("files", nargs="*", type=Path, help="BVH files (default: the files of --data, see SOURCES.json)")
+    ap.add_argument("files", nargs="*", type=Path,
+                    help="BVH files, AMC clips (with --asf, else the one .asf next to each), or ASF/AMC folders such as a "
+                         "folder of CMU subject folders (default: the files of --data, see SOURCES.json)")
+    ap.add_argument("--asf", type=Path, default=None, help="the ASF skeleton of the .amc FILES")
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA, help="data folder (default: .cache/data)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (default: training/data/prepared)")
     ap.add_argument("--fps", type=float, default=30.0, help="model frame rate (default: 30)")
@@ -309,12 +364,16 @@ def main_prepare(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     if args.files:
-        jobs = [(p, "train") for p in args.files]
+        try:
+            jobs = asf_amc_jobs(args.files, args.asf)
+        except PrepareError as e:
+            print(f"prepare: {e}", file=sys.stderr)
+            return 1
     else:
         if not args.data.is_dir():
             print(f"prepare: data folder {args.data} does not exist (run `python -m training fetch` first)", file=sys.stderr)
             return 1
-        jobs = default_files(args.data)
+        jobs = [(p, use, None) for p, use in default_files(args.data)]
     if not jobs:
         print("prepare: no BVH files", file=sys.stderr)
         return 1
@@ -331,7 +390,8 @@ def main_prepare(argv: list[str] | None = None) -> int:
     index["$comment"] = "Written by `python -m training prepare`: one entry per BVH file (docs/ARCHITECTURE.md)."
     ok = 0
     n = len(jobs)
-    for k, (path, use) in enumerate(jobs, start=1):
+    t_all = time.time()
+    for k, (path, use, skel) in enumerate(jobs, start=1):
         stem = path.stem
         sub = "" if use == "train" else "eval"
         out_dir = args.out / sub if sub else args.out
@@ -340,7 +400,7 @@ def main_prepare(argv: list[str] | None = None) -> int:
         try:
             if not path.is_file():
                 raise PrepareError(f"{path} does not exist")
-            entry = prepare_file(path, out_dir, fps=args.fps, units=args.units, tolerance=args.tolerance)
+            entry = prepare_file(path, out_dir, fps=args.fps, units=args.units, tolerance=args.tolerance, asf=skel)
             entry["use"] = use
             entry["file"] = f"{sub}/{entry['file']}" if sub else entry["file"]
             index["files"][stem] = entry
@@ -355,7 +415,7 @@ def main_prepare(argv: list[str] | None = None) -> int:
                 f"max position error {entry['maxPositionErrorCm']:.2e} cm{approx} ({entry['seconds']:.1f} s)",
                 flush=True,
             )
-        except (PrepareError, BvhError, OSError, ValueError, KeyError) as e:
+        except (PrepareError, BvhError, AsfError, OSError, ValueError, KeyError) as e:
             reason = str(e) if not isinstance(e, KeyError) else f"missing key {e} in the canonical JSON"
             index["files"][stem] = {"source": path.name, "status": "failed", "use": use, "error": reason}
             stale = out_dir / f"{stem}.npz"
@@ -365,7 +425,7 @@ def main_prepare(argv: list[str] | None = None) -> int:
     tmp = index_path.with_suffix(".json.part")
     tmp.write_text(json.dumps(index, indent=2) + "\n")
     os.replace(tmp, index_path)
-    print(f"prepare: {ok}/{n} files ok -> {args.out} (index.json)", flush=True)
+    print(f"prepare: {ok}/{n} files ok -> {args.out} (index.json) in {time.time() - t_all:.1f} s", flush=True)
     return 0 if ok > 0 else 1
 
 
