@@ -220,33 +220,59 @@ describe('ASF/AMC: malformed pairs (one AsfError naming the file and line)', () 
   });
 });
 
+/** A CMU-named humanoid ASF (0.45 length units) and an AMC of three frames. */
+function humanoidPair(): { asf: string; amc: string } {
+  const bones: BoneSpec[] = [];
+  const hier: string[] = [];
+  const leg = (s: string, x: number) => {
+    bones.push({ name: `${s}hipjoint`, dir: `${x} -1 0`, len: 1.5 }, { name: `${s}femur`, dir: '0 -1 0', len: 7, dof: 'rx ry rz' },
+      { name: `${s}tibia`, dir: '0 -1 0', len: 7, dof: 'rx' }, { name: `${s}foot`, dir: '0 -0.3 1', len: 2, dof: 'rx rz' }, { name: `${s}toes`, dir: '0 0 1', len: 1 });
+    hier.push(`${s}hipjoint ${s}femur`, `${s}femur ${s}tibia`, `${s}tibia ${s}foot`, `${s}foot ${s}toes`);
+  };
+  const arm = (s: string, x: number) => {
+    bones.push({ name: `${s}clavicle`, dir: `${x} 0.3 0`, len: 3, dof: 'ry rz' }, { name: `${s}humerus`, dir: `${x} 0 0`, len: 5, dof: 'rx ry rz' },
+      { name: `${s}radius`, dir: `${x} 0 0`, len: 3.5, dof: 'rx' }, { name: `${s}wrist`, dir: `${x} 0 0`, len: 1.5, dof: 'ry' }, { name: `${s}hand`, dir: `${x} 0 0`, len: 0.7, dof: 'rx rz' });
+    hier.push(`${s}clavicle ${s}humerus`, `${s}humerus ${s}radius`, `${s}radius ${s}wrist`, `${s}wrist ${s}hand`);
+  };
+  leg('l', 0.5); leg('r', -0.5);
+  bones.push({ name: 'lowerback', dir: '0 1 0', len: 2, dof: 'rx ry rz' }, { name: 'upperback', dir: '0 1 0', len: 2, dof: 'rx ry rz' },
+    { name: 'thorax', dir: '0 1 0', len: 2, dof: 'rx ry rz' }, { name: 'lowerneck', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' },
+    { name: 'upperneck', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' }, { name: 'head', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' });
+  arm('l', 1); arm('r', -1);
+  hier.unshift('root lhipjoint rhipjoint lowerback');
+  hier.push('lowerback upperback', 'upperback thorax', 'thorax lowerneck lclavicle rclavicle', 'lowerneck upperneck', 'upperneck head');
+  const asf = asfText(bones, hier, { length: 0.45 });
+  const line = (b: BoneSpec, f: number) => `${b.name} ${b.dof!.split(' ').map((_, k) => ((f * 7 + k * 3) % 11) - 5).join(' ')}`;
+  const frames = [0, 1, 2].map((f) => [`root 0 17 ${f} 0 ${f * 10} 0`, ...bones.filter((b) => b.dof).map((b) => line(b, f))]);
+  return { asf, amc: amcText(frames) };
+}
+
+describe('ASF/AMC: cut and damaged files fail with an AsfError, nothing else', () => {
+  it('every cut of the ASF and of the AMC, and 2000 damaged characters', () => {
+    const { asf, amc } = humanoidPair();
+    const other: string[] = [];
+    const attempt = (a: string, m: string, what: string) => {
+      try { readAsfAmc(a, m, { fileName: 'c.amc', asfName: 's.asf' }); } catch (e) { if (!(e instanceof AsfError)) other.push(`${what}: ${(e as Error).message}`); }
+    };
+    for (let cut = 0; cut < asf.length; cut += 3) attempt(asf.slice(0, cut), amc, `asf cut ${cut}`);
+    for (let cut = 0; cut < amc.length; cut += 3) attempt(asf, amc.slice(0, cut), `amc cut ${cut}`);
+    let seed = 7;
+    const rnd = () => (seed = (seed * 1103515245 + 12345) % 2 ** 31) / 2 ** 31;
+    for (let k = 0; k < 2000; k++) {
+      const inAsf = rnd() < 0.5, s = inAsf ? asf : amc, i = Math.floor(rnd() * s.length);
+      const t = s.slice(0, i) + ' #:()x-1e999\n,'[Math.floor(rnd() * 14)] + s.slice(i + 1);
+      attempt(inAsf ? t : asf, inAsf ? amc : t, `damage at ${i} of the ${inAsf ? 'ASF' : 'AMC'}`);
+    }
+    expect(other).toEqual([]);
+  });
+});
+
 describe('ASF/AMC through the CLI (a written pair)', () => {
   const dir = mkdtempSync(join(tmpdir(), 'tdcn-asf-'));
   it('inspect CLIP.amc --asf SKEL.asf and SKEL.asf --amc CLIP.amc read the same; errors name the half that is missing', async () => {
-    const bones: BoneSpec[] = [];
-    const hier: string[] = [];
-    const leg = (s: string, x: number) => {
-      bones.push({ name: `${s}hipjoint`, dir: `${x} -1 0`, len: 1.5 }, { name: `${s}femur`, dir: '0 -1 0', len: 7, dof: 'rx ry rz' },
-        { name: `${s}tibia`, dir: '0 -1 0', len: 7, dof: 'rx' }, { name: `${s}foot`, dir: '0 -0.3 1', len: 2, dof: 'rx rz' }, { name: `${s}toes`, dir: '0 0 1', len: 1 });
-      hier.push(`${s}hipjoint ${s}femur`, `${s}femur ${s}tibia`, `${s}tibia ${s}foot`, `${s}foot ${s}toes`);
-    };
-    const arm = (s: string, x: number) => {
-      bones.push({ name: `${s}clavicle`, dir: `${x} 0.3 0`, len: 3, dof: 'ry rz' }, { name: `${s}humerus`, dir: `${x} 0 0`, len: 5, dof: 'rx ry rz' },
-        { name: `${s}radius`, dir: `${x} 0 0`, len: 3.5, dof: 'rx' }, { name: `${s}wrist`, dir: `${x} 0 0`, len: 1.5, dof: 'ry' }, { name: `${s}hand`, dir: `${x} 0 0`, len: 0.7, dof: 'rx rz' });
-      hier.push(`${s}clavicle ${s}humerus`, `${s}humerus ${s}radius`, `${s}radius ${s}wrist`, `${s}wrist ${s}hand`);
-    };
-    leg('l', 0.5); leg('r', -0.5);
-    bones.push({ name: 'lowerback', dir: '0 1 0', len: 2, dof: 'rx ry rz' }, { name: 'upperback', dir: '0 1 0', len: 2, dof: 'rx ry rz' },
-      { name: 'thorax', dir: '0 1 0', len: 2, dof: 'rx ry rz' }, { name: 'lowerneck', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' },
-      { name: 'upperneck', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' }, { name: 'head', dir: '0 1 0', len: 1.7, dof: 'rx ry rz' });
-    arm('l', 1); arm('r', -1);
-    hier.unshift('root lhipjoint rhipjoint lowerback');
-    hier.push('lowerback upperback', 'upperback thorax', 'thorax lowerneck lclavicle rclavicle', 'lowerneck upperneck', 'upperneck head');
-    const asf = asfText(bones, hier, { length: 0.45 });
-    const line = (b: BoneSpec, f: number) => `${b.name} ${b.dof!.split(' ').map((_, k) => ((f * 7 + k * 3) % 11) - 5).join(' ')}`;
-    const frames = [0, 1, 2].map((f) => [`root 0 17 ${f} 0 ${f * 10} 0`, ...bones.filter((b) => b.dof).map((b) => line(b, f))]);
+    const { asf, amc: clip } = humanoidPair();
     writeFileSync(join(dir, 'subject.asf'), asf);
-    writeFileSync(join(dir, 'clip.amc'), amcText(frames));
+    writeFileSync(join(dir, 'clip.amc'), clip);
     const a = await cliMain('inspect', join(dir, 'clip.amc'), '--asf', join(dir, 'subject.asf'), '--json');
     expect(a.stderr).toBe('');
     expect(a.code).toBe(0);
@@ -266,7 +292,7 @@ describe('ASF/AMC through the CLI (a written pair)', () => {
     const e = await cliMain('canonical', join(dir, 'clip.amc'), '--asf', join(dir, 'subject.asf'), '--out', out);
     expect(e.code, e.stderr).toBe(0);
     expect(JSON.parse(readFileSync(out, 'utf8'))).toMatchObject({ frames: 3, fps: 120, units: 'cmu' });
-    writeFileSync(join(dir, 'broken.amc'), amcText(frames).replace('ltibia', 'lknee'));
+    writeFileSync(join(dir, 'broken.amc'), clip.replace('ltibia', 'lknee'));
     const f = await cliMain('inspect', join(dir, 'broken.amc'), '--asf', join(dir, 'subject.asf'));
     expect(f.code).toBe(1);
     expect(f.stderr).toMatch(/^tdcn-retarget: .*broken\.amc:\d+: unknown bone 'lknee' \(not in .*subject\.asf\)\n$/);
