@@ -320,7 +320,8 @@ describe('ASF/AMC: the CMU files (../shared/data/cmu-asfamc) against CMU\'s BVH 
     expect(src.rig.report.collapsed).toEqual(['lhipjoint', 'rhipjoint', 'upperneck']);
     const bm = bvhToMotion(parseBvh(readFileSync(BVH_01_01, 'utf8'), { fileName: '01_01.bvh' }), { units: 'cmu' }).motion;
     const am = src.fileMotion;
-    // The BVH conversion puts a rest pose (zero rotations) in front of the AMC's frames: one frame more.
+    // The BVH conversion puts a pose of its own in front of the AMC's frames (hips and shoulders at +-17 and +-5
+    // degrees, the rest zero): one frame more, and BVH frame f + 1 is AMC frame f.
     expect(bm.frameCount).toBe(am.frameCount + 1);
     const J = am.skeleton.names.length;
     expect(bm.skeleton.names.length).toBe(J); // the same joints in the same order (LHipJoint = lhipjoint, ...)

@@ -5,7 +5,8 @@
  *   tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip C] [--units U] [--map CANON=FILEJOINT ...]
  *   tdcn-retarget retarget SRC --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb|OUT.vrma [--method tdcn|copy] [--model default|cmu|DIR] [--clean-feet]
  *   tdcn-retarget batch SRC_DIR --target T -o OUT_DIR [--jobs N] ...
- * SRC is any motion file the library reads (BVH, FBX, glTF/GLB with animations, VRMA), chosen by content.
+ * SRC is any motion file the library reads (BVH, FBX, glTF/GLB with animations, VRMA), chosen by content,
+ * or an ASF/AMC pair (CLIP.amc --asf SKEL.asf, see src/cli/asf.ts).
  *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
@@ -521,7 +522,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   }).catch((e) => { throw named(sourcePath, e); });
   if (!values.quiet && result.backend) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
   const { motion } = result;
-  const name = stem(sourcePath);
+  const name = stem(src.fileName);
   const data = about(out, () => (format === 'glb'
     ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name })
     : format === 'vrma' ? writeVrma(motion, rig, { name, fileName: out }) : exportBvh(motion, rig)));

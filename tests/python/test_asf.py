@@ -182,7 +182,7 @@ def test_cmu_01_01_against_its_bvh():
 
     a = read_asf_amc(d / "01" / "01.asf", d / "01" / "01_01.amc")
     b = read_bvh(bvh_path, scale=2.54 / 0.45)
-    pb = file_positions(b)[1:]  # the BVH conversion puts a rest frame first
+    pb = file_positions(b)[1:]  # the BVH conversion puts a pose of its own first (BVH frame f + 1 = AMC frame f)
     assert a.frame_count == b.frame_count - 1 == 2751
     err = np.linalg.norm(a.positions - pb, axis=-1).max(axis=0)
     below_thorax = [a.index(n) for n in ("root", "lfemur", "ltibia", "lfoot", "ltoes", "rtoes", "lowerback", "upperback", "thorax")]
