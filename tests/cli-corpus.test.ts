@@ -59,11 +59,11 @@ function deepChain(depth: number): string {
 const hipsBlock = BASE.indexOf('ROOT Hips');
 const firstJoint = BASE.indexOf('JOINT ');
 const KINDS: Kind[] = [
-  { name: 'empty file', text: '', line: 1, says: /empty file: expected "HIERARCHY"/ },
+  { name: 'empty file', text: '', says: /is an empty file \(0 bytes\), not a motion file \(readable: BVH, FBX/ },
   { name: 'only blank lines', text: '\n\n  \n', line: 1, says: /empty file/ },
   { name: 'plain text', text: 'hello world\n', line: 1, says: /not a BVH file: expected "HIERARCHY", found "hello"/ },
-  { name: 'random bytes', text: Uint8Array.from({ length: 3000 }, (_, i) => (i * 7919 + 13) % 251), says: /not a BVH file/ },
-  { name: 'a JSON file', text: '{"joints": []}\n', line: 1, says: /not a BVH file/ },
+  { name: 'random bytes', text: Uint8Array.from({ length: 3000 }, (_, i) => (i * 7919 + 13) % 251), says: /is binary data of no format this library reads \(first bytes 0d 97 26/ },
+  { name: 'a JSON file', text: '{"joints": []}\n', says: /is a JSON file that is not glTF \(no "asset"\), not a motion file/ },
   { name: 'HIERARCHY only', text: 'HIERARCHY\n', line: 2, says: /unexpected end of file: expected "ROOT"/ },
   { name: 'no ROOT keyword', text: edit(BASE, 'ROOT Hips', 'Hips'), line: 2, says: /expected "ROOT", found "Hips"/ },
   { name: 'ROOT without a name', text: edit(BASE, 'ROOT Hips', 'ROOT'), line: 2, says: /ROOT without a name/ },
@@ -117,7 +117,7 @@ const KINDS: Kind[] = [
   { name: 'a mapping override against the hierarchy', text: BASE, args: ['--map', 'LeftHand=RightHand'], says: /is not below|not below/ },
   { name: 'a missing file', make: () => undefined, says: /cannot read file \(ENOENT\)/ },
   { name: 'a folder', make: (p) => mkdirSync(p), says: /cannot read file \(EISDIR\)/ },
-  { name: 'a file above 256 MiB', make: (p) => { writeFileSync(p, 'HIERARCHY\n'); truncateSync(p, 257 * 2 ** 20); }, says: /the file is 257 MiB, above the limit of 256 MiB for one BVH file; split the clip/ },
+  { name: 'a file above 256 MiB', make: (p) => { writeFileSync(p, 'HIERARCHY\n'); truncateSync(p, 257 * 2 ** 20); }, says: /the file is 257 MiB, above the limit of 256 MiB for one motion file; split the clip/ },
 ];
 
 /** Valid files that look unusual: each must be read (and retargeted) with the frame count given. */

@@ -470,7 +470,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const preset = isPreset(targetSpec);
   const character = CHARACTER_FILE.test(targetSpec);
   if (!preset && !character && !MOTION_FILE.test(targetSpec)) {
-    throw new UsageError(`--target '${targetSpec}' is neither a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character nor a .bvh, .fbx or .vrma skeleton`);
+    throw new UsageError(`--target '${targetSpec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character nor an .fbx or .vrma skeleton`);
   }
   if (format === 'glb' && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh or OUT.vrma for other targets');
   if (preset && (values['target-units'] !== undefined || values['target-map'] !== undefined)) {
