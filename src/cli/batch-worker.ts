@@ -4,12 +4,28 @@
  */
 import { parentPort, workerData } from 'node:worker_threads';
 import { createRetargeter, loadBundle, retargetMotion, addAnimationToGltf, exportBvh, type NetworkRetargeter } from '../index.js';
-import { load, named, targetRig, writeAtomic } from './main.js';
+import { canonicalClipJson, load, named, targetRig, writeAtomic } from './main.js';
 import type { BatchJob, BatchReply, BatchSetup } from './batch.js';
 
 const setup = workerData as BatchSetup;
 
+/** The canonical clip file of each file (`canonical --out-dir`, used by `python -m training prepare`). */
+function canonicalJobs(): (job: BatchJob) => Promise<BatchReply> {
+  return async (job) => {
+    const t0 = performance.now();
+    try {
+      const src = await load(job.source, setup.units);
+      writeAtomic(job.out, canonicalClipJson(job.source, src));
+      return { id: job.id, ok: true, frames: src.clip.frameCount, ms: performance.now() - t0, warnings: src.warnings };
+    } catch (e) {
+      const err = named(job.source, e);
+      return { id: job.id, ok: false, error: err instanceof Error ? err.message.split('\n')[0] : String(err), ms: performance.now() - t0 };
+    }
+  };
+}
+
 async function start(): Promise<(job: BatchJob) => Promise<BatchReply>> {
+  if (setup.mode === 'canonical') return canonicalJobs();
   const target = await targetRig(setup.target, setup.targetUnits, setup.targetMap);
   let retargeter: NetworkRetargeter | undefined;
   if (setup.method === 'tdcn') {

@@ -19,6 +19,10 @@ export const BATCH_SOURCE = /\.(bvh|fbx|glb|gltf|vrma)$/i;
 
 /** What every worker is set up with. */
 export interface BatchSetup {
+  /** `retarget` (the batch command) or `canonical` (canonical clip files for training). */
+  mode: 'retarget' | 'canonical';
+  /** The sources' units (canonical mode; else detected). */
+  units?: Units;
   target: string; targetUnits?: Units; targetMap?: Record<string, string | null>;
   method: Method; modelDir: string; cleanFeet: boolean; window?: number; format: 'bvh' | 'glb' | 'vrma';
 }
@@ -122,6 +126,53 @@ async function startWorkers(n: number, setup: BatchSetup): Promise<Worker[]> {
   return workers;
 }
 
+/**
+ * Run `jobs` on up to `n` worker threads (one queue; each worker takes the next job when it answers).
+ * `onReply` sees every answer; a worker that dies fails the job it held, and the others go on.
+ */
+export async function runPool(jobs: BatchJob[], setup: BatchSetup, n: number, onReply: (job: BatchJob, r: BatchReply) => void): Promise<void> {
+  const workers = await startWorkers(Math.min(n, jobs.length), setup);
+  const queue = [...jobs];
+  const byId = new Map(jobs.map((j) => [j.id, j]));
+  await Promise.all(workers.map((w) => new Promise<void>((finish) => {
+    let held: BatchJob | undefined;
+    const next = () => {
+      held = queue.shift();
+      if (held) w.postMessage(held); else finish();
+    };
+    w.on('message', (r: BatchReply) => { onReply(byId.get(r.id)!, r); next(); });
+    w.on('error', (e) => {
+      if (held) onReply(held, { id: held.id, ok: false, error: `the worker stopped: ${e.message}`, ms: 0 });
+      finish();
+    });
+    next();
+  })));
+  await Promise.all(workers.map((w) => w.terminate()));
+}
+
+/**
+ * `canonical SRC... --out-dir DIR [--jobs N]`: the canonical clip file of every source, DIR/<stem>.json, on
+ * worker threads; one JSON line per file on stdout (`{ file, out, ok, frames | error }`), for
+ * `python -m training prepare`. Returns 1 when any file failed.
+ */
+export async function cmdCanonicalMany(values: Record<string, unknown>, positionals: string[]): Promise<number> {
+  if (positionals.length === 0) throw new UsageError('canonical --out-dir takes one or more motion files');
+  const outDir = values['out-dir'] as string;
+  mkdirSync(outDir, { recursive: true });
+  const jobsN = values.jobs === undefined ? availableParallelism() : Number(values.jobs);
+  if (!(Number.isInteger(jobsN) && jobsN > 0)) throw new UsageError('--jobs must be a positive integer');
+  const jobs = positionals.map((source, id) => ({ id, source, out: join(outDir, source.split(/[\\/]/).pop()!.replace(/\.[^.]+$/, '') + '.json') }));
+  const setup: BatchSetup = { mode: 'canonical', units: unitsOption(values.units), target: '', method: 'copy', modelDir: '', cleanFeet: false, format: 'bvh' };
+  let failed = 0;
+  await runPool(jobs, setup, jobsN, (job, r) => {
+    if (!r.ok) failed++;
+    process.stdout.write(JSON.stringify(r.ok
+      ? { file: job.source, out: job.out, ok: true, frames: r.frames, warnings: r.warnings }
+      : { file: job.source, out: job.out, ok: false, error: r.error }) + '\n');
+  });
+  return failed ? 1 : 0;
+}
+
 /** The `batch` command (see the module notes); returns the exit code: 0, or 1 when any file failed. */
 export async function cmdBatch(values: Record<string, unknown>, positionals: string[]): Promise<number> {
   if (positionals.length !== 1) throw new UsageError('batch takes one source folder');
@@ -167,43 +218,25 @@ export async function cmdBatch(values: Record<string, unknown>, positionals: str
   for (const j of todo) mkdirSync(dirname(j.out), { recursive: true });
 
   const setup: BatchSetup = {
-    target, targetUnits: unitsOption(values['target-units'], '--target-units'), targetMap: mapOption(values['target-map'], '--target-map'),
+    mode: 'retarget', target, targetUnits: unitsOption(values['target-units'], '--target-units'), targetMap: mapOption(values['target-map'], '--target-map'),
     method: method as Method, modelDir: modelDirOf(values.model as string | undefined), cleanFeet: !!values['clean-feet'],
     window: windowSize, format,
   };
-  const workers = await startWorkers(Math.min(jobsN, todo.length), setup);
   const progress = new Progress(todo.length, totalBytes, quiet);
   const failures: { source: string; error: string }[] = [];
-  const queue = [...todo];
-  const byId = new Map(todo.map((j) => [j.id, j]));
-  await Promise.all(workers.map((w) => new Promise<void>((finish) => {
-    const next = () => {
-      const job = queue.shift();
-      if (job) w.postMessage(job); else finish();
-    };
-    w.on('message', (r: BatchReply) => {
-      const job = byId.get(r.id)!;
-      progress.done++;
-      progress.bytesDone += size.get(r.id)!;
-      if (r.ok) {
-        progress.frames += r.frames;
-        for (const warning of r.warnings) progress.file(`warning: ${warning}`);
-        progress.file(`ok ${relative(process.cwd(), job.out) || job.out} (${r.frames} frames, ${Math.round(r.ms)} ms)`);
-      } else {
-        progress.failed++;
-        failures.push({ source: job.source, error: r.error });
-        progress.file(`failed ${job.source}: ${r.error}`);
-      }
-      next();
-    });
-    w.on('error', (e) => {
-      // A worker that dies (out of memory) fails the file it held and the batch goes on with the others.
-      failures.push({ source: '(worker)', error: e.message });
-      finish();
-    });
-    next();
-  })));
-  await Promise.all(workers.map((w) => w.terminate()));
+  await runPool(todo, setup, jobsN, (job, r) => {
+    progress.done++;
+    progress.bytesDone += size.get(r.id)!;
+    if (r.ok) {
+      progress.frames += r.frames;
+      for (const warning of r.warnings) progress.file(`warning: ${warning}`);
+      progress.file(`ok ${relative(process.cwd(), job.out) || job.out} (${r.frames} frames, ${Math.round(r.ms)} ms)`);
+    } else {
+      progress.failed++;
+      failures.push({ source: job.source, error: r.error });
+      progress.file(`failed ${job.source}: ${r.error}`);
+    }
+  });
   const seconds = progress.end();
   const ok = todo.length - failures.length;
   process.stderr.write(`batch: ${ok} written, ${skipped} already done, ${failures.length} failed; ` +

@@ -22,7 +22,7 @@ import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
-import { cmdBatch } from './batch.js';
+import { cmdBatch, cmdCanonicalMany } from './batch.js';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
   addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
@@ -50,6 +50,7 @@ const USAGE = `usage:
                          (every motion file under SRC_DIR; N worker threads, default one per core; a rerun
                           skips outputs newer than their source; failures are listed at the end)
   tdcn-retarget canonical SRC --out OUT.json [--units U]
+  tdcn-retarget canonical SRC... --out-dir DIR [--jobs N] [--units U]   (DIR/<stem>.json each; a JSON line per file on stdout)
   tdcn-retarget presets`;
 
 const UNITS = ['cm', 'm', 'mm', 'inch', 'cmu'];
@@ -516,23 +517,32 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   }
 }
 
-async function cmdCanonical(argv: string[]): Promise<void> {
-  const { values, positionals } = parse(argv, { out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' } });
-  if (positionals.length !== 1) throw new UsageError('canonical takes one motion file');
-  if (!values.out) throw new UsageError('canonical needs --out OUT.json');
-  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
-  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined);
-  printWarnings(imp.warnings);
+/** The canonical clip file of a source (docs/ARCHITECTURE.md, "The canonical clip file"), as JSON text. */
+export function canonicalClipJson(path: string, imp: MotionSource): string {
   const { clip, rig } = imp;
   const offsets = Array.from(clip.skeleton.offsets);
   offsets[0] = offsets[1] = offsets[2] = 0;
-  const json = {
-    file: positionals[0], fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
+  return JSON.stringify({
+    file: path, fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
     report: rig.report, joints: clip.skeleton.names, parents: Array.from(clip.skeleton.parents), offsets,
     rotations: Array.from(clip.rotations), root: Array.from(clip.rootPositions),
     filePositions: Array.from(canonicalJointPositions(imp)),
-  };
-  writeAtomic(values.out as string, JSON.stringify(json));
+  });
+}
+
+async function cmdCanonical(argv: string[]): Promise<number> {
+  const { values, positionals } = parse(argv, {
+    out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' },
+    'out-dir': { type: 'string' }, jobs: { type: 'string', short: 'j' },
+  });
+  if (values['out-dir'] !== undefined) return cmdCanonicalMany(values, positionals);
+  if (positionals.length !== 1) throw new UsageError('canonical takes one motion file (or several with --out-dir DIR)');
+  if (!values.out) throw new UsageError('canonical needs --out OUT.json (or --out-dir DIR for several files)');
+  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
+  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined);
+  printWarnings(imp.warnings);
+  writeAtomic(values.out as string, canonicalClipJson(positionals[0], imp));
+  return 0;
 }
 
 function cmdPresets(): void {
@@ -548,7 +558,7 @@ export async function main(argv: string[]): Promise<number> {
     switch (cmd) {
       case 'inspect': await cmdInspect(rest); break;
       case 'retarget': await cmdRetarget(rest); break;
-      case 'canonical': await cmdCanonical(rest); break;
+      case 'canonical': return await cmdCanonical(rest);
       case 'presets': cmdPresets(); break;
       case 'batch': {
         const { values, positionals } = parse(rest, {
