@@ -9,10 +9,12 @@ import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import {
   CANONICAL_JOINTS, copyRetarget, GltfError, hipHeight, importBvh, motionPositions, NonFiniteError, presetRig,
-  readGltf, type CanonicalRig, type Motion,
+  readGltf, rigFromGltf, type CanonicalRig, type Motion,
 } from '../src/index.js';
 import { writeVrma, VRM_REQUIRED_BONES } from '../src/vrma/write.js';
 import { dataFile } from './helpers/data.js';
+import type { VRM } from '@pixiv/three-vrm';
+import { makeHumanoidGlb } from './helpers/characters.js';
 import { loadVrm, loadVrma, makeVrm1Glb, playVrma, VRM_BONE_ORDER } from './helpers/vrm.js';
 
 const FRAMES = 100;
@@ -36,14 +38,28 @@ async function playedVsFk(motion: Motion, rig: CanonicalRig, rotatedFrames = fal
   expect(animations.length).toBe(1);
   const { vrm, warnings: vrmWarnings } = await loadVrm(await makeVrm1Glb(rig.skeleton, hipHeight(rig.skeleton), { rotatedFrames }));
   expect(vrmWarnings).toEqual([]);
+  // The rotated model really has rotated bone frames (three-vrm's normalized rig must hide them).
+  if (rotatedFrames) expect(Math.abs(vrm.humanoid.rawRestPose.hips!.rotation![3])).toBeLessThan(0.99);
+  return playOn(vrm, motion, vrma);
+}
+
+/**
+ * Play `vrma` on `vrm` at every frame of `motion`; the worst distance (cm) of the humanoid joints to FK, over all
+ * joints (`worst`) and per joint (`perJoint`, canonical order).
+ */
+async function playOn(vrm: VRM, motion: Motion, vrma: Uint8Array) {
+  const { animations } = await loadVrma(vrma);
   const frames = Array.from({ length: motion.frameCount }, (_, f) => f);
   const { positions, warnings, duration } = playVrma(vrm, animations[0], frames.map((f) => f / motion.fps));
   expect(warnings.filter((w) => !/VRMLookAtQuaternionProxy/.test(w))).toEqual([]);
   expect(duration).toBeCloseTo((motion.frameCount - 1) / motion.fps, 5);
   const fk = motionPositions(motion);
-  let worst = 0;
-  for (let i = 0; i < frames.length * 22 * 3; i++) worst = Math.max(worst, Math.abs(positions[i] - fk[i]));
-  return { worst, vrma };
+  const perJoint = new Float64Array(22);
+  for (let i = 0; i < frames.length * 22 * 3; i++) {
+    const j = Math.floor(i / 3) % 22;
+    perJoint[j] = Math.max(perJoint[j], Math.abs(positions[i] - fk[i]));
+  }
+  return { worst: Math.max(...perJoint), perJoint, vrma };
 }
 
 describe('writeVrma played by three-vrm-animation on a VRM 1.0 of the target', () => {
@@ -88,6 +104,30 @@ describe('writeVrma played by three-vrm-animation on a VRM 1.0 of the target', (
     frames.forEach((f, i) => {
       for (let k = 0; k < 3; k++) expect(positions[i * 22 * 3 + k]).toBeCloseTo(motion.rootPositions[f * 3 + k] * ratio, 2);
     });
+  });
+});
+
+describe('writeVrma on a VRM 1.0 character rig (rigFromGltf), played back on that same character', () => {
+  it('character -> rig -> copyRetarget -> VRMA -> three-vrm on the character: FK to 0.1 cm but the toes', async () => {
+    const bytes = await makeHumanoidGlb({ naming: 'vrm', vrm: 1 }); // a T-pose VRM 1.0, as the spec asks
+    const rig = await rigFromGltf(bytes, { fileName: 'made.vrm' });
+    expect(rig.character!.humanoid).toBe('vrm1');
+    const motion = copyRetarget(sourceClip(), rig.skeleton);
+    const { vrm, warnings } = await loadVrm(bytes);
+    expect(warnings).toEqual([]);
+    const vrma = writeVrma(motion, rig);
+    // The rest hips stand at the character's own hips height (95 cm), so three-vrm does not rescale the path.
+    expect(readGltf(vrma).json.nodes![0].translation![1]).toBeCloseTo(0.95, 6);
+    const { perJoint } = await playOn(vrm, motion, vrma);
+    const toes = [CANONICAL_JOINTS.indexOf('LeftToeBase'), CANONICAL_JOINTS.indexOf('RightToeBase')];
+    const body = Math.max(...perJoint.filter((_, j) => !toes.includes(j)));
+    const toe = Math.max(...toes.map((j) => perJoint[j]));
+    console.log(`vrma on the VRM character itself: worst ${body.toExponential(2)} cm (21 joints), toes ${toe.toFixed(2)} cm`);
+    expect(body).toBeLessThan(TOLERANCE_CM);
+    // The character's toes point 23.2 degrees below the horizontal, the canonical T-pose's 26.6: VRMA rotations
+    // are relative to the T-pose, so a model whose rest toes differ from the file's puts them elsewhere (15 cm
+    // toe, 3.4 degrees: at most 0.9 cm).
+    expect(toe).toBeLessThan(1.5);
   });
 });
 

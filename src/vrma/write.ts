@@ -7,9 +7,9 @@
  * offset in metres. That is the canonical skeleton's rest as it is (docs/ARCHITECTURE.md, "Canonicalisation":
  * Y up, the figure faces +Z with its left on +X, arms along +-X, legs straight down, toes forward, identity
  * rotations), which is VRM's T-pose convention; the one thing that differs is the root: the canonical Hips sit
- * at the origin, a VRM T-pose stands on the ground (y = 0), so the hips node rests at `[0, hipHeight, 0]` m
- * (`hipHeight`: the hips above the lowest foot joint). Players scale the hips translation by the ratio of the
- * model's rest hip height to this one (three-vrm's createVRMAnimationClip does), so it must be the real one.
+ * at the origin, a VRM T-pose stands on the ground (y = 0), so the hips node rests at `[0, h, 0]` m with h the
+ * rest hip height ({@link restHipsHeight}). Players scale the hips translation by the ratio of the model's rest
+ * hip height to this one (three-vrm's createVRMAnimationClip does), so it must be the real one.
  *
  * With identity rest rotations, a node's animated rotation is the joint's local rotation in world-aligned
  * frames, which is exactly the library's canonical local rotation: the motion's rotations go out unchanged
@@ -98,6 +98,25 @@ function checkMotion(motion: Motion, rig: CanonicalRig, fail: (reason: string) =
 }
 
 /**
+ * Height (cm) of the hips above the ground in the file's rest pose. For a rig read from a glTF/VRM character
+ * (`rig.character`), the height of its hips node above the scene's y = 0 (a VRM stands on y = 0 by its spec),
+ * so the file played on that same character is not rescaled; the canonical T-pose's feet can sit a few
+ * millimetres off that ground, as its toes point along the canonical direction, not the model's. For any other
+ * rig (BVH, presets), which has no ground: `hipHeight`, the hips above the lowest foot joint of the canonical
+ * T-pose.
+ */
+export function restHipsHeight(motion: Motion, rig: CanonicalRig): number {
+  const h = rig.fileJoint[0];
+  if (rig.character && h >= 0) {
+    const fs = rig.fileSkeleton;
+    let y = 0;
+    for (let j = h; j >= 0; j = fs.parents[j]) y += fs.offsets[j * 3 + 1]; // the root's offset is its world position
+    if (y > 0) return y;
+  }
+  return hipHeight(motion.skeleton);
+}
+
+/**
  * The animation keys of a canonical motion as VRMA node tracks.
  * @returns `times` `[F]` s, `rotations` `[J][F, 4]` glTF (x, y, z, w), consecutive keys on one hemisphere,
  *   `hips` `[F, 3]` m (the root's world position)
@@ -147,7 +166,7 @@ export function writeVrma(motion: Motion, rig: CanonicalRig, options: WriteVrmaO
   const fileName = options.fileName ?? rig.name;
   const fail = (reason: string): never => { throw new GltfError(fileName, reason); };
   const bones = checkMotion(motion, rig, fail);
-  const hipsY = hipHeight(motion.skeleton);
+  const hipsY = restHipsHeight(motion, rig);
   if (!Number.isFinite(hipsY)) throw new NonFiniteError(bones[0], 0, `hip height = ${hipsY}`);
   if (!(hipsY > 0)) fail(`the rest hips are not above the feet (hip height ${hipsY} cm); a VRM T-pose stands on the ground`);
   const { times, rotations, hips } = vrmaTracks(motion, bones);
