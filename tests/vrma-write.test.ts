@@ -9,7 +9,7 @@ import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
 import {
   CANONICAL_JOINTS, copyRetarget, GltfError, hipHeight, importBvh, motionPositions, NonFiniteError, presetRig,
-  readGltf, rigFromGltf, type CanonicalRig, type Motion,
+  readGltf, rigFromGltf, TARGET_PRESETS, type CanonicalRig, type Motion,
 } from '../src/index.js';
 import { writeVrma, VRM_REQUIRED_BONES } from '../src/vrma/write.js';
 import { dataFile } from './helpers/data.js';
@@ -81,6 +81,17 @@ describe('writeVrma played by three-vrm-animation on a VRM 1.0 of the target', (
     const { worst } = await playedVsFk(motion, rig);
     console.log(`vrma long-legs: worst ${worst.toExponential(2)} cm`);
     expect(worst).toBeLessThan(TOLERANCE_CM);
+  });
+
+  it('every target preset: the VRMA plays on a VRM of the preset\'s skeleton as FK (0.1 cm)', async () => {
+    const worst: string[] = [];
+    for (const { name } of TARGET_PRESETS) {
+      const rig = presetRig(name);
+      const r = await playedVsFk(copyRetarget(source, rig.skeleton), rig);
+      worst.push(`${name} ${r.worst.toExponential(1)}`);
+      expect(r.worst, name).toBeLessThan(TOLERANCE_CM);
+    }
+    console.log(`vrma presets, worst cm: ${worst.join(', ')}`);
   });
 
   it('a BVH rig with virtual joints (FreeMoCap Rigify, 19 joints): all 22 bones go out and play as FK', async () => {
