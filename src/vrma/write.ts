@@ -26,6 +26,13 @@
  * therefore always present; the optional chest, upperChest, neck, shoulders and toes are present too. A model
  * that lacks an optional bone drops that bone's rotation when it plays the file (the player's limit, not the
  * file's).
+ *
+ * Limits. VRMA rotations are deltas from the T-pose, applied by a player on each model's own T-pose; a model
+ * whose rest differs from the canonical T-pose in what VRM leaves free places those bones by its own rest: the
+ * canonical toes point 26.6 degrees below the horizontal (contract/canonical.json), a model's may not (a model
+ * with toes at 23 degrees puts them 0.75 cm elsewhere, tests/vrma-write.test.ts), and a curved rest spine bends
+ * the motion's spine accordingly. The hands' roll (VRM: palms down) is not fixed by the joint positions: it is
+ * whatever the canonicalisation gave the source's hand frames. No fingers, eyes, jaw, expressions or lookAt.
  */
 import type { CanonicalRig, Motion } from '../types.js';
 import { CANONICAL_CHILDREN, CANONICAL_JOINTS, CANONICAL_PARENTS, JOINT_COUNT } from '../skeleton/canonical.js';
