@@ -3,7 +3,10 @@
  * reader and player: three.js's GLTFLoader with pixiv's VRMAnimationLoaderPlugin, createVRMAnimationClip on a
  * VRM 1.0 model built here with the target's T-pose proportions (three-vrm's VRMLoaderPlugin), AnimationMixer.
  * At every frame the model's humanoid joints sit where the library's FK of the motion puts them (0.1 cm; the
- * measured worst is printed), the file validates structurally, and bad input is refused by name.
+ * measured worst is printed): for the child and long-legs presets (the VRM with identity and with rotated bone
+ * frames), every preset, a BVH rig with virtual joints, and the VRM 1.0 character the motion was retargeted
+ * onto (rigFromGltf; its toes excepted, see there). The file validates structurally (required bones, T-pose
+ * rest, only the hips translated, no scale, LINEAR), and bad input is refused by name.
  */
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
@@ -51,7 +54,7 @@ async function playOn(vrm: VRM, motion: Motion, vrma: Uint8Array) {
   const { animations } = await loadVrma(vrma);
   const frames = Array.from({ length: motion.frameCount }, (_, f) => f);
   const { positions, warnings, duration } = playVrma(vrm, animations[0], frames.map((f) => f / motion.fps));
-  expect(warnings.filter((w) => !/VRMLookAtQuaternionProxy/.test(w))).toEqual([]);
+  expect(warnings).toEqual([]);
   expect(duration).toBeCloseTo((motion.frameCount - 1) / motion.fps, 5);
   const fk = motionPositions(motion);
   const perJoint = new Float64Array(22);
