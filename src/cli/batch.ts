@@ -73,6 +73,12 @@ function upToDate(source: string, out: string): boolean {
   }
 }
 
+/** A path as the user would type it: relative to the working folder when below it. */
+const shown = (p: string) => {
+  const r = relative(process.cwd(), p);
+  return r && !r.startsWith('..') ? r : p;
+};
+
 const clock = (s: number) => {
   const t = Math.max(0, Math.round(s));
   return `${Math.floor(t / 60)}:${String(t % 60).padStart(2, '0')}`;
@@ -109,7 +115,12 @@ class Progress {
 /** Start `n` workers; resolves when every one has loaded the target and the model (or rejects with the first failure). */
 async function startWorkers(n: number, setup: BatchSetup): Promise<Worker[]> {
   const file = new URL(import.meta.url.endsWith('.ts') ? './batch-worker.ts' : './batch-worker.js', import.meta.url);
-  const workers = Array.from({ length: n }, () => new Worker(file, { workerData: setup }));
+  // Under tsx (running the .ts sources), a worker thread does not inherit tsx's loader: it registers it first.
+  const viaTsx = import.meta.url.endsWith('.ts');
+  const boot = `import('tsx/esm/api').then((m) => { m.register(); return import(${JSON.stringify(file.href)}); })`;
+  const workers = Array.from({ length: n }, () => (viaTsx
+    ? new Worker(boot, { eval: true, workerData: setup })
+    : new Worker(file, { workerData: setup })));
   try {
     await Promise.all(workers.map((w) => new Promise<void>((ok, fail) => {
       const first = (m: { ready?: boolean; fatal?: string }) => {
@@ -230,7 +241,7 @@ export async function cmdBatch(values: Record<string, unknown>, positionals: str
     if (r.ok) {
       progress.frames += r.frames;
       for (const warning of r.warnings) progress.file(`warning: ${warning}`);
-      progress.file(`ok ${relative(process.cwd(), job.out) || job.out} (${r.frames} frames, ${Math.round(r.ms)} ms)`);
+      progress.file(`ok ${shown(job.out)} (${r.frames} frames, ${Math.round(r.ms)} ms)`);
     } else {
       progress.failed++;
       failures.push({ source: job.source, error: r.error });
