@@ -36,7 +36,7 @@ export interface GltfRigOptions {
 }
 
 /** VRM humanoid bone -> canonical joint (VRM 0.x and 1.0 use the same bone names). */
-const VRM_BONES: Record<string, string> = {
+export const VRM_BONES: Record<string, string> = {
   hips: 'Hips', spine: 'Spine', neck: 'Neck', head: 'Head',
   leftShoulder: 'LeftShoulder', leftUpperArm: 'LeftArm', leftLowerArm: 'LeftForeArm', leftHand: 'LeftHand',
   rightShoulder: 'RightShoulder', rightUpperArm: 'RightArm', rightLowerArm: 'RightForeArm', rightHand: 'RightHand',
@@ -65,8 +65,13 @@ export function vrmHumanBones(json: GltfJson): { version: 'vrm0' | 'vrm1'; bones
   return null;
 }
 
-/** The canonical mapping a VRM bone map gives (chest is Spine2 unless upperChest exists, then Spine1). */
-function vrmToCanonical(bones: Record<string, number>, names: string[], jointOfNode: Map<number, number>,
+/**
+ * The canonical mapping a VRM bone map gives (chest is Spine2 unless upperChest exists, then Spine1).
+ * @param bones VRM bone name -> node index
+ * @param names joint names of the skeleton `[J]`; `jointOfNode` node index -> joint index
+ * @returns canonical joint -> joint name; `fail` is called for a bone whose node is not a joint
+ */
+export function vrmToCanonical(bones: Record<string, number>, names: string[], jointOfNode: Map<number, number>,
   fail: (r: string) => never): Record<string, string> {
   const out: Record<string, string> = {};
   const put = (canon: string, bone: string) => {
@@ -114,7 +119,7 @@ export function nodeWorldMatrices(doc: GltfDocument): { world: Mat4[]; parent: I
 }
 
 /** The skeleton's nodes in parent-before-child order, from the skins' joints. */
-function skeletonNodes(doc: GltfDocument, parent: Int32Array): number[] {
+export function skeletonNodes(doc: GltfDocument, parent: Int32Array): number[] {
   const skins = doc.json.skins ?? [];
   const nodeCount = doc.json.nodes?.length ?? 0;
   const set = new Set<number>();
@@ -154,6 +159,47 @@ function skeletonNodes(doc: GltfDocument, parent: Int32Array): number[] {
   return order;
 }
 
+/** Joint names `[J]` of skeleton nodes: node names (or `node<i>`), a repeated name suffixed with its node index. */
+export function jointNames(nodes: GltfNode[], order: readonly number[]): string[] {
+  const seen = new Map<string, number>();
+  return order.map((n) => {
+    const base = nodes[n].name?.trim() || `node${n}`;
+    const k = seen.get(base) ?? 0;
+    seen.set(base, k + 1);
+    return k ? `${base}_${n}` : base;
+  });
+}
+
+/**
+ * The rest skeleton of nodes `order` (parent before child) in the node pose, as a BVH-like rig: offsets `[J, 3]`
+ * are world-space rest vectors in cm (zero rotation = the node pose), `restWorld` `[J, 4]` (w, x, y, z) the
+ * nodes' world rest rotations; a warning when the nodes carry a non-uniform scale.
+ * @param world node world matrices (scene units) and `parent` node parents, from {@link nodeWorldMatrices}
+ */
+export function restSkeleton(nodes: GltfNode[], order: readonly number[], world: Mat4[], parent: Int32Array):
+  { skeleton: Skeleton; restWorld: Float64Array; warnings: string[] } {
+  const J = order.length;
+  const jointOfNode = new Map(order.map((n, j) => [n, j]));
+  const names = jointNames(nodes, order);
+  const parents = Int32Array.from(order, (n) => jointOfNode.get(parent[n]) ?? -1);
+  const offsets = new Float32Array(J * 3);
+  const restWorld = new Float64Array(J * 4);
+  const warnings: string[] = [];
+  let worstShear = 0;
+  order.forEach((n, j) => {
+    const w = world[n];
+    const p = parents[j] >= 0 ? world[order[parents[j]]] : null;
+    for (let k = 0; k < 3; k++) offsets[j * 3 + k] = (w[12 + k] - (p ? p[12 + k] : 0)) * GLTF_UNIT_CM;
+    restWorld.set(mat4Rotation(w), j * 4);
+    const s = mat4Scale(w);
+    worstShear = Math.max(worstShear, (Math.max(...s) - Math.min(...s)) / Math.max(...s));
+  });
+  if (worstShear > 1e-3) {
+    warnings.push(`non-uniform scale on the skeleton (up to ${(worstShear * 100).toFixed(2)} %): animated joints may shear`);
+  }
+  return { skeleton: { names, parents, offsets, endSites: names.map(() => null) }, restWorld, warnings };
+}
+
 /**
  * How far the node pose is from the bind pose, in cm: with the node pose, skinning moves a vertex bound to
  * joint j by `world_j * IBM_j`; in the bind pose that transform is the same for every joint (the mesh as
@@ -161,7 +207,7 @@ function skeletonNodes(doc: GltfDocument, parent: Int32Array): number[] {
  * root's, and the largest distance is returned (0 when the node pose is the bind pose, whatever convention
  * the file uses for the mesh node's own transform). Null when no skin has inverse bind matrices.
  */
-async function bindPoseError(doc: GltfDocument, world: Mat4[]): Promise<number | null> {
+export async function bindPoseError(doc: GltfDocument, world: Mat4[]): Promise<number | null> {
   let worst: number | null = null;
   for (const skin of doc.json.skins ?? []) {
     if (skin.inverseBindMatrices === undefined || !skin.joints.length) continue;
@@ -219,30 +265,8 @@ export async function rigFromGltf(bytes: Uint8Array, options: GltfRigOptions = {
   const J = order.length;
   const jointOfNode = new Map(order.map((n, j) => [n, j]));
   const nodes = doc.json.nodes!;
-  const seen = new Map<string, number>();
-  const names = order.map((n) => {
-    const base = nodes[n].name?.trim() || `node${n}`;
-    const k = seen.get(base) ?? 0;
-    seen.set(base, k + 1);
-    return k ? `${base}_${n}` : base;
-  });
-  const parents = Int32Array.from(order, (n) => jointOfNode.get(parent[n]) ?? -1);
-  const offsets = new Float32Array(J * 3);
-  const restWorld = new Float64Array(J * 4);
-  const warnings: string[] = [];
-  let worstShear = 0;
-  order.forEach((n, j) => {
-    const w = world[n];
-    const p = parents[j] >= 0 ? world[order[parents[j]]] : null;
-    for (let k = 0; k < 3; k++) offsets[j * 3 + k] = (w[12 + k] - (p ? p[12 + k] : 0)) * GLTF_UNIT_CM;
-    restWorld.set(mat4Rotation(w), j * 4);
-    const s = mat4Scale(w);
-    worstShear = Math.max(worstShear, (Math.max(...s) - Math.min(...s)) / Math.max(...s));
-  });
-  if (worstShear > 1e-3) {
-    warnings.push(`non-uniform scale on the skeleton (up to ${(worstShear * 100).toFixed(2)} %): animated joints may shear`);
-  }
-  const skeleton: Skeleton = { names, parents, offsets, endSites: names.map(() => null) };
+  const { skeleton, restWorld, warnings } = restSkeleton(nodes, order, world, parent);
+  const { names, offsets } = skeleton;
   const rest: Motion = {
     skeleton, fps: 30, frameCount: 1,
     rotations: new Float32Array(J * 4).map((_, i) => (i % 4 === 0 ? 1 : 0)),
