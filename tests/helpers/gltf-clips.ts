@@ -4,12 +4,13 @@
  * GLTFExporter under Node as a GLB with one or more animations, optionally skinned; key subsets at uneven
  * times and STEP tracks; a CUBICSPLINE version made by editing the exported file; GLB JSON/BIN editing.
  *
- * BVHLoader adds the root OFFSET to the root's position channels; the library (like most tools) reads a
- * LAFAN/CMU root's channels as absolute positions, so the fixtures take the OFFSET back off the root track.
+ * BVHLoader adds the root OFFSET to the root's position channels; where the library reads a root's channels
+ * as absolute positions (its detection, per clip), the fixture takes the OFFSET back off the root track, so
+ * both sides mean the same motion.
  */
 import {
   AnimationClip, BufferGeometry, Float32BufferAttribute, InterpolateDiscrete, MeshBasicMaterial, QuaternionKeyframeTrack,
-  Scene, Skeleton, SkinnedMesh, Uint16BufferAttribute, VectorKeyframeTrack, type Bone, type KeyframeTrack,
+  Object3D, Scene, Skeleton, SkinnedMesh, Uint16BufferAttribute, VectorKeyframeTrack, type Bone, type KeyframeTrack,
 } from 'three';
 import { BVHLoader } from 'three/examples/jsm/loaders/BVHLoader.js';
 import { GLTFExporter } from 'three/examples/jsm/exporters/GLTFExporter.js';
@@ -44,10 +45,14 @@ export function bvhPair(file: string, from: number, count: number, name = 'clip'
   const bones = result.skeleton.bones;
   const rootOffset = bones[0].position.clone();
   for (const b of bones) b.position.multiplyScalar(toMetres);
+  const rootTrack = result.clip.tracks.find((t: KeyframeTrack) => t.name === `${bones[0].name}.position`)!;
+  // Whether the library read the root channels as absolute (then BVHLoader's added OFFSET comes off).
+  const lib = imported.fileMotion.rootPositions;
+  const absolute = [0, 1, 2].every((k) => Math.abs(lib[k] - (rootTrack.values[k] - rootOffset.getComponent(k)) * imported.scale) < 1e-3);
   const tracks = result.clip.tracks.map((t: KeyframeTrack) => {
     if (!t.name.endsWith('.position')) return t;
     const v = Float32Array.from(t.values);
-    const root = t.name === `${bones[0].name}.position`;
+    const root = t === rootTrack && absolute;
     for (let i = 0; i < v.length; i += 3) {
       if (root) { v[i] -= rootOffset.x; v[i + 1] -= rootOffset.y; v[i + 2] -= rootOffset.z; }
       v[i] *= toMetres; v[i + 1] *= toMetres; v[i + 2] *= toMetres;
@@ -87,11 +92,11 @@ function skinnedMesh(bones: Bone[]): SkinnedMesh {
   return mesh;
 }
 
-/** Export the skeleton (root bone `bones[0]`) with `clips` as a GLB; with a skinned mesh when `skin`. */
-export async function exportGlb(bones: Bone[], clips: AnimationClip[], skin = false): Promise<Uint8Array> {
+/** Export the skeleton (root bone `bones[0]`, and `extra` objects beside it) with `clips` as a GLB; skinned when `skin`. */
+export async function exportGlb(bones: Bone[], clips: AnimationClip[], skin = false, extra: Object3D[] = []): Promise<Uint8Array> {
   installFileReader();
   const scene = new Scene();
-  scene.add(bones[0]);
+  scene.add(bones[0], ...extra);
   scene.updateMatrixWorld(true);
   if (skin) {
     const mesh = skinnedMesh(bones);
