@@ -1,0 +1,103 @@
+/**
+ * The skeleton inside FBXLoader's scene graph and its rest pose.
+ *
+ * Joints: the bones (LimbNode and Root models, and every model a skin cluster links, which the loader makes
+ * `Bone`s), plus Null models that sit between bones. When the bones form several trees, the largest is the
+ * skeleton (a warning names the others). Order: depth-first from the root, so parents come before children.
+ *
+ * Rest pose (world matrices in the scene's frame, file units): a bone a skin cluster links rests at its
+ * cluster's TransformLink (the bind pose: FBXLoader keeps it as the inverse of the skeleton's bone inverse);
+ * every other joint at the pose the loader built (the BindPose node's matrix where the file has one, else
+ * the node's Lcl values with pre/post rotations and pivots).
+ */
+import { Matrix4, type Bone, type Group, type Object3D, type SkinnedMesh } from 'three';
+import { FbxError } from './error.js';
+
+/** The joints picked from the scene graph. */
+export interface FbxJoints {
+  objects: Object3D[];
+  /** Names as in the file (`mixamorig:Hips`, not the loader's `mixamorigHips`). */
+  names: string[];
+  /** `[J]` parent indices, -1 for the root. */
+  parents: Int32Array;
+  /** `[J, 16]` rest world matrices (column-major, scene frame, file units). */
+  restWorld: Float64Array;
+  /** Whether each joint's rest came from a skin cluster's bind matrix. */
+  fromBind: boolean[];
+  warnings: string[];
+}
+
+const isBone = (o: Object3D) => (o as Bone).isBone === true;
+const isMesh = (o: Object3D) => (o as { isMesh?: boolean }).isMesh === true;
+
+/** Joint candidates: bones, and Nulls with a bone above and a bone below. */
+function candidates(root: Object3D): Set<Object3D> {
+  const hasBoneBelow = new Map<Object3D, boolean>();
+  const below = (o: Object3D): boolean => {
+    let any = false;
+    for (const c of o.children) if (below(c) || isBone(c)) any = true;
+    hasBoneBelow.set(o, any);
+    return any;
+  };
+  below(root);
+  const out = new Set<Object3D>();
+  const walk = (o: Object3D, boneAbove: boolean) => {
+    if (isBone(o) || (boneAbove && !isMesh(o) && hasBoneBelow.get(o))) out.add(o);
+    for (const c of o.children) walk(c, boneAbove || isBone(o));
+  };
+  walk(root, false);
+  return out;
+}
+
+/**
+ * The skeleton and its rest pose.
+ * @param root FBXLoader's scene root (its world matrices up to date)
+ * @param upCorrection the loader's axis correction applied above the file's global frame (`[16]`)
+ * @throws {FbxError} when the file has no bones
+ */
+export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string): FbxJoints {
+  const warnings: string[] = [];
+  root.updateMatrixWorld(true);
+  const joints = candidates(root);
+  if (joints.size === 0) throw new FbxError(fileName, 'has no skeleton (no LimbNode, Root or skinned bone models)');
+  // Step 1: the trees (a joint whose parent is not a joint starts one); keep the largest.
+  const roots: Object3D[] = [];
+  for (const o of joints) if (!o.parent || !joints.has(o.parent)) roots.push(o);
+  const size = (o: Object3D): number => o.children.reduce((n, c) => n + (joints.has(c) ? size(c) : 0), 1);
+  roots.sort((a, b) => size(b) - size(a));
+  if (roots.length > 1) {
+    const others = roots.slice(1).map((o) => nameOf(o));
+    warnings.push(`the file has ${roots.length} separate skeletons; read the largest (root ${nameOf(roots[0])}), ignored ${others.slice(0, 5).join(', ')}${others.length > 5 ? ', ...' : ''}`);
+  }
+  // Step 2: depth-first order.
+  const objects: Object3D[] = [];
+  const parentList: number[] = [];
+  const walk = (o: Object3D, parent: number) => {
+    const j = objects.length;
+    objects.push(o); parentList.push(parent);
+    for (const c of o.children) if (joints.has(c)) walk(c, j);
+  };
+  walk(roots[0], -1);
+  // Step 3: rest world matrices: bind matrices of clustered bones, else the loader's pose.
+  const bind = new Map<Object3D, Matrix4>();
+  root.traverse((o) => {
+    const sk = (o as SkinnedMesh).isSkinnedMesh ? (o as SkinnedMesh).skeleton : undefined;
+    if (!sk) return;
+    sk.bones.forEach((b, i) => {
+      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, upCorrection.clone().multiply(sk.boneInverses[i].clone().invert()));
+    });
+  });
+  const restWorld = new Float64Array(objects.length * 16);
+  const fromBind = objects.map((o, j) => {
+    const m = bind.get(o);
+    restWorld.set((m ?? o.matrixWorld).elements, j * 16);
+    return m !== undefined;
+  });
+  return { objects, names: objects.map(nameOf), parents: Int32Array.from(parentList), restWorld, fromBind, warnings };
+}
+
+/** The model's name as in the file (the loader keeps it in userData.originalName). */
+function nameOf(o: Object3D): string {
+  const n = o.userData?.originalName;
+  return typeof n === 'string' && n !== '' ? n : o.name;
+}
