@@ -10,11 +10,19 @@ import { readGltfMotion } from '../src/gltf/motion.js';
 import { frameGrid } from '../src/gltf/sampler.js';
 import { bvhPair, editGlb, exportGlb, subsetClip, toCubicSpline } from './helpers/gltf-clips.js';
 import { loadGlb, makeHumanoidGlb, mixerPositions } from './helpers/characters.js';
+import { blenderExport } from './helpers/blender.js';
+import { dataFile, readData } from './helpers/data.js';
+import { bvhFrames } from './helpers/gltf-clips.js';
+import { importBvh } from '../src/index.js';
+import { readFileSync } from 'node:fs';
 
-/** Largest distance (cm) between the read motion's joints and reference positions `[F, names, 3]`, by name. */
+/**
+ * Largest distance (cm) between the read motion's joints and reference positions `[F, names, 3]`, by name,
+ * over the frames both have.
+ */
 function worstVs(read: Motion, ref: ArrayLike<number>, names: string[]): number {
   const pos = motionPositions(read);
-  const J = read.skeleton.names.length, F = read.frameCount;
+  const J = read.skeleton.names.length, F = Math.min(read.frameCount, ref.length / (names.length * 3));
   const idx = names.map((n) => read.skeleton.names.indexOf(n));
   expect(idx.every((i) => i >= 0), `joints ${names.filter((_, k) => idx[k] < 0)} missing`).toBe(true);
   let worst = 0;
@@ -139,6 +147,31 @@ describe('readGltfMotion on GLBs exported by three.js from BVH', () => {
     expect(frameGrid([Float32Array.of(0, 0.1, 0.15, 0.4)])).toMatchObject({ fps: 30, frameCount: 13, regular: false });
     expect(frameGrid([Float32Array.of(0.5)]).frameCount).toBe(0);
   });
+});
+
+describe('readGltfMotion on GLBs exported by Blender 3.4 from BVH (tests/helpers/blender.ts)', () => {
+  const cases = [
+    { file: 'test.bvh', frames: 300, withMesh: false },
+    { file: '01_01.bvh', frames: 240, withMesh: true },
+  ];
+  for (const c of cases) {
+    it(`${c.file}${c.withMesh ? ', with a skinned mesh' : ''}: positions as the BVH's over ${c.frames} frames (0.1 cm), frame count and rate`, async () => {
+      const bvh = importBvh(bvhFrames(readData(c.file), 0, c.frames), { fileName: c.file });
+      // Blender's BVH import scale is BVH unit -> metres.
+      const path = blenderExport(dataFile(c.file), { format: 'glb', frames: c.frames, withMesh: c.withMesh, scale: bvh.scale / 100 });
+      const glb = new Uint8Array(readFileSync(path));
+      const t0 = performance.now();
+      const read = await readGltfMotion(glb, { fileName: `${c.file}.glb` });
+      console.log(`read Blender's ${c.file}.glb (${glb.length} bytes, ${read.motion.frameCount} frames x ${read.motion.skeleton.names.length} joints) in ${(performance.now() - t0).toFixed(0)} ms`);
+      // Blender's glTF exporter writes the action's whole range (the scene crop only limits the FBX export).
+      const whole = importBvh(readData(c.file), { fileName: c.file }).fileMotion.frameCount;
+      expect(read.motion.frameCount).toBe(whole);
+      expect(Math.abs(read.motion.fps - bvh.fileMotion.fps) / bvh.fileMotion.fps).toBeLessThan(1e-3);
+      expect(read.warnings).toEqual([]);
+      const r = fkOf(bvh.fileMotion);
+      expect(worstVs(read.motion, r.ref, r.names)).toBeLessThan(0.1);
+    }, 120_000);
+  }
 });
 
 describe('readGltfMotion: bad files fail with one line naming the file', () => {
