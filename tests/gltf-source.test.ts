@@ -13,7 +13,7 @@ import { loadGlb, makeHumanoidGlb, mixerPositions } from './helpers/characters.j
 import { blenderExport } from './helpers/blender.js';
 import { dataFile, readData } from './helpers/data.js';
 import { bvhFrames } from './helpers/gltf-clips.js';
-import { importBvh } from '../src/index.js';
+import { addAnimationToGltf, canonicalToMotion, copyRetarget, importBvh, rigFromGltf } from '../src/index.js';
 import { readFileSync } from 'node:fs';
 
 /**
@@ -108,18 +108,27 @@ describe('readGltfMotion on GLBs exported by three.js from BVH', () => {
     await expect(readGltfMotion(text, { fileName: 'clip.gltf' })).rejects.toThrow(/clip\.gltf: .*clip\.bin/);
   });
 
-  it('keys at uneven times: resampled at 30 fps, as three.js plays them (LINEAR, STEP)', async () => {
+  it('keys on a grid with gaps: the grid\'s rate; keys at uneven times: 30 fps; as three.js plays them (LINEAR, STEP)', async () => {
     const pair = bvhPair('test.bvh', 500, 120);
     const keep = Array.from({ length: 120 }, (_, f) => f).filter((f) => f % 3 === 0 || f % 7 === 0 || f === 119);
+    const names = pair.motion.skeleton.names;
+    const gaps = await exportGlb(pair.bones, [subsetClip(pair.clip, keep, 'gaps')]);
+    const onGrid = await readGltfMotion(gaps, { fileName: 'gaps.glb' });
+    expect(onGrid.warnings).toEqual([]);
+    expect(onGrid.motion.fps).toBeCloseTo(pair.motion.fps, 3);
+    expect(onGrid.motion.frameCount).toBe(120);
+    expect(worstVs(onGrid.motion, await threePlayback(gaps, onGrid.motion, names), names)).toBeLessThan(0.1);
+
+    const warp = (t: number) => t + 0.02 * Math.sin(5 * t); // strictly increasing, off any grid
     for (const step of [false, true]) {
-      const glb = await exportGlb(pair.bones, [subsetClip(pair.clip, keep, step ? 'step' : 'uneven', step)]);
+      const glb = await exportGlb(pair.bones, [subsetClip(pair.clip, keep, step ? 'step' : 'uneven', step, warp)]);
       const sampler = readGltf(glb).json.animations![0].samplers[0];
       expect(sampler.interpolation).toBe(step ? 'STEP' : 'LINEAR');
       const read = await readGltfMotion(glb, { fileName: 'uneven.glb' });
       expect(read.warnings).toEqual(["animation '" + (step ? 'step' : 'uneven') + "': keys at uneven times, resampled at 30 fps"]);
       expect(read.motion.fps).toBe(30);
-      expect(read.motion.frameCount).toBe(Math.round(119 * 0.033333 * 30) + 1);
-      const names = pair.motion.skeleton.names;
+      const span = Math.fround(warp(Math.fround(119 * 0.033333))) - 0;
+      expect(read.motion.frameCount).toBe(Math.round(span * 30) + 1);
       const played = await threePlayback(glb, read.motion, names);
       expect(worstVs(read.motion, played, names)).toBeLessThan(0.1);
     }
@@ -128,24 +137,49 @@ describe('readGltfMotion on GLBs exported by three.js from BVH', () => {
   it('CUBICSPLINE (made by editing the exported file): Hermite with the tangents, as three.js plays it', async () => {
     const pair = bvhPair('test.bvh', 800, 90);
     const keep = Array.from({ length: 90 }, (_, f) => f).filter((f) => f % 4 === 0 || f % 5 === 0 || f === 89);
-    const glb = await toCubicSpline(await exportGlb(pair.bones, [subsetClip(pair.clip, keep, 'cubic')]));
+    const warp = (t: number) => t + 0.02 * Math.sin(5 * t);
+    const glb = await toCubicSpline(await exportGlb(pair.bones, [subsetClip(pair.clip, keep, 'cubic', false, warp)]));
     expect(readGltf(glb).json.animations![0].samplers.every((s: { interpolation: string }) => s.interpolation === 'CUBICSPLINE')).toBe(true);
     const read = await readGltfMotion(glb, { fileName: 'cubic.glb' });
     const names = pair.motion.skeleton.names;
     const played = await threePlayback(glb, read.motion, names);
     expect(worstVs(read.motion, played, names)).toBeLessThan(0.1);
     // Cubic and linear differ between keys (so the test sees the spline).
-    const linear = await readGltfMotion(await exportGlb(bvhPair('test.bvh', 800, 90).bones, [subsetClip(pair.clip, keep, 'cubic')]), { fileName: 'l.glb' });
+    const linear = await readGltfMotion(await exportGlb(bvhPair('test.bvh', 800, 90).bones, [subsetClip(pair.clip, keep, 'cubic', false, warp)]), { fileName: 'l.glb' });
     expect(worstVs(linear.motion, played, names)).toBeGreaterThan(0.1);
   });
 
-  it('frameGrid: the keys\' own rate where regular (24, 60, 1/0.033333), else 30 fps', () => {
+  it('a character is a source too: a VRM 1.0 character with an animation the library wrote reads back with its humanoid map', async () => {
+    const bytes = await makeHumanoidGlb({ naming: 'vrm', vrm: 1, rotatedFrames: true });
+    const rig = await rigFromGltf(bytes, { fileName: 'avatar.vrm' });
+    const clip = importBvh(bvhFrames(readData('test.bvh'), 0, 60), { fileName: 'test.bvh' }).clip;
+    const motion = copyRetarget(clip, rig.skeleton);
+    const glb = addAnimationToGltf(bytes, motion, rig, { name: 'walk' });
+    const read = await readGltfMotion(glb, { fileName: 'avatar.vrm' });
+    expect(read.clips).toEqual(['walk']);
+    expect(read.warnings).toEqual([]);
+    expect(read.humanoid).toMatchObject({ Hips: 'J_Bip_C_Hips', Spine1: 'J_Bip_C_Chest', Spine2: 'J_Bip_C_UpperChest', LeftToeBase: 'J_Bip_L_ToeBase' });
+    const onFile = canonicalToMotion(motion, rig);
+    expect(read.motion.frameCount).toBe(60);
+    expect(worstVs(read.motion, motionPositions(onFile), onFile.skeleton.names)).toBeLessThan(0.1);
+    // Units the user gives replace the format's metres.
+    const cm = await readGltfMotion(glb, { fileName: 'avatar.vrm', units: 'cm' });
+    expect(cm.unitsChoice).toEqual({ units: 'cm', scale: 1, detected: false, reason: 'given' });
+    expect(cm.motion.rootPositions[1]).toBeCloseTo(read.motion.rootPositions[1] / 100, 4);
+  });
+
+  it('frameGrid: the keys\' own rate where regular (24, 60, 1/0.033333, with gaps), else 30 fps', () => {
     const grid = (n: number, dt: number) => Float32Array.from({ length: n }, (_, i) => i * dt);
     expect(frameGrid([grid(49, 1 / 24)])).toMatchObject({ fps: 24, frameCount: 49, regular: true });
     expect(frameGrid([grid(3601, 1 / 60), Float32Array.of(0, 60)])).toMatchObject({ fps: 60, frameCount: 3601, regular: true });
     expect(frameGrid([grid(100, 0.033333)]).fps).toBeCloseTo(30.0003, 3);
-    expect(frameGrid([Float32Array.of(0, 0.1, 0.15, 0.4)])).toMatchObject({ fps: 30, frameCount: 13, regular: false });
+    expect(frameGrid([Float32Array.of(0, 0.1, 0.17, 0.4)])).toMatchObject({ fps: 30, frameCount: 13, regular: false });
     expect(frameGrid([Float32Array.of(0.5)]).frameCount).toBe(0);
+    const gap = Float32Array.from({ length: 121 }, (_, i) => i / 60).filter((t) => t < 0.5 || t > 1); // 0.5 s without keys
+    expect(frameGrid([gap])).toMatchObject({ fps: 60, frameCount: 121, regular: true });
+    expect(frameGrid([grid(7184, 1 / 30)])).toMatchObject({ fps: 30, frameCount: 7184, regular: true });
+    expect(frameGrid([Float32Array.of(0, 0.001, 10)])).toMatchObject({ fps: 30, frameCount: 301, regular: false }); // 10001 points for 3 keys
+    expect(frameGrid([Float32Array.of(1, 1.5, 2)])).toMatchObject({ fps: 2, start: 1, frameCount: 3 });
   });
 });
 

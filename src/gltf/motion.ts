@@ -19,16 +19,39 @@
  *    `Motion.translations` (rest vector through the parent's rest world matrix). Scale channels are ignored
  *    (a warning when they are not 1).
  */
-import type { Motion, Skeleton, UnitsChoice } from '../types.js';
+import type { Motion, Skeleton, Units, UnitsChoice } from '../types.js';
+import { UNIT_SCALE } from '../bvh/units.js';
+import { MAX_BVH_FRAMES } from '../bvh/parse.js';
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
 import { mat4InvertAffine, mat4Multiply, mat4Rotation, mat4TransformPoint, type Mat4 } from '../math/mat4.js';
 import { GltfError, readGltf, type GltfDocument } from './container.js';
-import { bindPoseError, GLTF_UNIT_CM, nodeWorldMatrices, restSkeleton, skeletonNodes } from './rig.js';
+import {
+  bindPoseError, GLTF_UNIT_CM, jointNames, nodeWorldMatrices, restSkeleton, skeletonNodes, vrmHumanBones, vrmToCanonical,
+} from './rig.js';
 import { animationNames, chooseAnimation, readNodeChannels, type NodeChannel } from './channels.js';
 import { frameGrid, gridTimes, sampleAt } from './sampler.js';
 
 /** The units of every glTF file: the format says metres. */
 export const GLTF_UNITS: UnitsChoice = { units: 'm', scale: GLTF_UNIT_CM, detected: false, reason: 'glTF lengths are metres' };
+
+/** The frame limit when the caller gives none (the BVH reader's). */
+export const DEFAULT_MAX_FRAMES = MAX_BVH_FRAMES;
+
+/**
+ * The units of a glTF or VRMA file: metres ({@link GLTF_UNITS}), or the units the user gives (for a file
+ * written with wrong units); then `motion`'s lengths (computed as metres -> cm) are rescaled in place.
+ * @throws TypeError for unknown units
+ */
+export function applyGltfUnits(motion: Motion, units: Units | undefined): UnitsChoice {
+  if (units === undefined) return { ...GLTF_UNITS };
+  const scale = UNIT_SCALE[units];
+  if (scale === undefined) throw new TypeError(`unknown units '${String(units)}' (use ${Object.keys(UNIT_SCALE).join(', ')})`);
+  const k = scale / GLTF_UNIT_CM;
+  if (k !== 1) {
+    for (const a of [motion.skeleton.offsets, motion.rootPositions, motion.translations]) if (a) for (let i = 0; i < a.length; i++) a[i] *= k;
+  }
+  return { units, scale, detected: false, reason: 'given' };
+}
 
 /** How far (cm) a non-root joint's translation channel must leave its rest vector to be kept as motion. */
 const TRANSLATION_EPS_CM = 1e-3;
@@ -41,6 +64,7 @@ export interface NodeMotionOptions {
   /** Animation index and its display name. */
   animation: number;
   name: string;
+  /** Largest frame count accepted (default {@link DEFAULT_MAX_FRAMES}). */
   maxFrames?: number;
   /** Whether translation channels of non-root joints are read (VRMA: only hips translate). Default true. */
   jointTranslations?: boolean;
@@ -112,8 +136,9 @@ export async function readNodeMotion(doc: GltfDocument, options: NodeMotionOptio
   // Frame grid.
   const grid = frameGrid(used.map((c) => c.times));
   if (grid.frameCount < 2) fail(`animation '${name}' has zero length (every key is at ${grid.start} s)`);
-  if (options.maxFrames !== undefined && grid.frameCount > options.maxFrames) {
-    fail(`animation '${name}' resamples to ${grid.frameCount} frames at ${+grid.fps.toFixed(4)} fps, more than the limit of ${options.maxFrames}`);
+  const maxFrames = options.maxFrames ?? DEFAULT_MAX_FRAMES;
+  if (grid.frameCount > maxFrames) {
+    fail(`animation '${name}' resamples to ${grid.frameCount} frames at ${+grid.fps.toFixed(4)} fps, more than the limit of ${maxFrames}`);
   }
   if (!grid.regular) warnings.push(`animation '${name}': keys at uneven times, resampled at ${grid.fps} fps`);
   const F = grid.frameCount;
@@ -255,12 +280,25 @@ export function chooseGltfAnimation(doc: GltfDocument, clip: string | number | u
   return { clips, clipIndex: chooseAnimation(doc.fileName, clips, clip) };
 }
 
+/** A VRM character's humanoid bone map (VRM 0.x or 1.0) over the skeleton, or undefined (a warning when a bone is not in it). */
+function vrmHumanoid(doc: GltfDocument, order: number[], warnings: string[]): Record<string, string> | undefined {
+  const vrm = vrmHumanBones(doc.json);
+  if (!vrm) return undefined;
+  try {
+    return vrmToCanonical(vrm.bones, jointNames(doc.json.nodes!, order), new Map(order.map((n, j) => [n, j])), (r) => { throw new Error(r); });
+  } catch (e) {
+    warnings.push(`the VRM humanoid map is not used: ${(e as Error).message}`);
+    return undefined;
+  }
+}
+
 /**
  * Read one animation of a glTF 2.0 file (GLB, or glTF JSON with `options.resources`) as motion on the file's
- * skeleton (module notes). `unitsChoice` is always metres (`options.units` is ignored: the format fixes it).
+ * skeleton (module notes). `unitsChoice` is metres, as the format says, unless `options.units` overrides it.
  * @param bytes the file
- * @param options `fileName` for messages, `clip` (name or 0-based index), `maxFrames`, `resources`
- * @returns a {@link MotionRead} with format `'gltf'`, every animation's name in `clips`
+ * @param options `fileName` for messages, `clip` (name or 0-based index), `maxFrames`, `resources`, `units`
+ * @returns a {@link MotionRead} with format `'gltf'`, every animation's name in `clips`, and `humanoid` for a
+ *   VRM character (its humanoid bone map)
  * @throws GltfError (one line, naming the file) for a truncated or malformed file, a file without animation,
  *   an unknown clip, an animation that moves no node, a zero-length clip, non-finite keys
  */
@@ -285,5 +323,7 @@ export const readGltfMotion = (async (bytes: Uint8Array, options: ReadOptions): 
     const err = await bindPoseError(doc, world);
     if (err !== null && err > 1) warnings.push(`the node pose is not the bind pose (joints up to ${err.toFixed(1)} cm apart); the node pose is used as the rest pose`);
   }
-  return { format: 'gltf', motion: read.motion, unitsChoice: { ...GLTF_UNITS }, warnings, clips, clipIndex };
+  const humanoid = vrmHumanoid(doc, order, warnings);
+  const unitsChoice = applyGltfUnits(read.motion, options.units);
+  return { format: 'gltf', motion: read.motion, unitsChoice, warnings, clips, clipIndex, ...(humanoid ? { humanoid } : {}) };
 }) satisfies MotionReader;

@@ -20,14 +20,19 @@ export interface FrameGrid {
 /** The rate used when the key times are not regular. */
 export const DEFAULT_GLTF_FPS = 30;
 
+/** The fastest key rate taken as the clip's own (a finer grid is more likely rounding than a rate). */
+export const MAX_GRID_FPS = 1000;
+
 /**
  * Choose the frame grid from the key times of every channel of a clip.
  *
- * The union of the key times (s) is taken; when its spacing is regular (every step within 0.1 % of the mean
- * step, plus float32 rounding of the times) the clip's own rate is used (`1 / step`, snapped to an integer
- * only when it is one to float32 precision, so a BVH-born 0.033333 s stays 30.0003 fps); else
- * {@link DEFAULT_GLTF_FPS}. The grid starts at the earliest key and ends at the frame nearest the latest key
- * (a sample past the last key holds the last value).
+ * The union of the key times (s) is taken. When every key lies on one regular grid (step = the smallest
+ * spacing, refined over the whole span from the whole steps between neighbours; each key within 0.1 % of a step, plus float32 rounding of the times,
+ * of a grid point) the clip's own rate is used: `1 / step`, snapped to an integer only when it is one to
+ * float32 precision (so a BVH-born 0.033333 s stays 30.0003 fps). Gaps are allowed (exporters drop repeated
+ * keys), as long as the grid has at most 10 points per key and at most {@link MAX_GRID_FPS}. Otherwise the
+ * keys are uneven and {@link DEFAULT_GLTF_FPS} is used. The grid starts at the earliest key and ends at the
+ * grid point nearest the latest key (a sample past the last key holds the last value).
  * @param keyTimes key times of each channel, seconds
  * @returns the grid; `frameCount` 0 when the clip has no length (one key time)
  */
@@ -42,15 +47,24 @@ export function frameGrid(keyTimes: readonly ArrayLike<number>[]): FrameGrid {
   for (const t of all) if (t - unique[unique.length - 1] > eps) unique.push(t);
   const span = end - start;
   if (unique.length < 2 || !(span > eps)) return { fps: DEFAULT_GLTF_FPS, start, frameCount: 0, regular: false };
-  const step = span / (unique.length - 1);
-  let regular = true;
+  // Grid steps between neighbouring keys, counted locally in units of the smallest spacing (robust to the
+  // float32 rounding of that spacing), then one step over the whole span.
+  let minStep = Infinity;
+  for (let i = 1; i < unique.length; i++) minStep = Math.min(minStep, unique[i] - unique[i - 1]);
+  let steps = 0;
+  for (let i = 1; i < unique.length; i++) steps += Math.max(1, Math.round((unique[i] - unique[i - 1]) / minStep));
+  const step = span / steps;
+  let regular = steps <= 10 * unique.length && 1 / step <= MAX_GRID_FPS;
   for (let i = 1; i < unique.length && regular; i++) {
-    if (Math.abs(unique[i] - unique[i - 1] - step) > 1e-3 * step + 2 * eps) regular = false;
+    const k = (unique[i] - start) / step;
+    if (Math.abs(k - Math.round(k)) * step > 1e-3 * step + 2 * eps) regular = false;
   }
-  let fps = regular ? 1 / step : DEFAULT_GLTF_FPS;
-  if (regular && Math.abs(fps - Math.round(fps)) <= fps * (2 * eps / span)) fps = Math.round(fps);
-  const frameCount = regular ? unique.length : Math.round(span * fps) + 1;
-  return { fps, start, frameCount, regular };
+  if (regular) {
+    let fps = 1 / step;
+    if (Math.abs(fps - Math.round(fps)) <= fps * (2 * eps / span)) fps = Math.round(fps);
+    return { fps, start, frameCount: steps + 1, regular };
+  }
+  return { fps: DEFAULT_GLTF_FPS, start, frameCount: Math.round(span * DEFAULT_GLTF_FPS) + 1, regular };
 }
 
 /** The times of a grid's frames `[F]` (s). */

@@ -14,7 +14,7 @@
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
 import { GltfError, readGltf, type GltfDocument } from '../gltf/container.js';
 import { jointNames, nodeWorldMatrices, vrmToCanonical } from '../gltf/rig.js';
-import { chooseGltfAnimation, GLTF_UNITS, readNodeMotion } from '../gltf/motion.js';
+import { applyGltfUnits, chooseGltfAnimation, readNodeMotion } from '../gltf/motion.js';
 
 /** The name of the VRM Animation extension. */
 export const VRMA_EXTENSION = 'VRMC_vrm_animation';
@@ -68,7 +68,8 @@ function humanoidTree(doc: GltfDocument, parent: Int32Array, bones: Record<strin
 /**
  * Read a VRM Animation (.vrma) as motion on its humanoid skeleton (module notes).
  * @param bytes the GLB
- * @param options `fileName` for messages, `clip` (a VRMA normally holds one animation), `maxFrames`
+ * @param options `fileName` for messages, `clip` (a VRMA normally holds one animation), `maxFrames`, `units`
+ *   (metres unless given)
  * @returns a {@link MotionRead} with format `'vrma'` and `humanoid` (canonical joint -> joint name)
  * @throws GltfError (one line, naming the file) for a malformed file, a file without the extension or without
  *   humanoid bones, no animation, an animation that moves none of the bones, a zero-length clip, non-finite keys
@@ -90,5 +91,6 @@ export const readVrmaMotion = (async (bytes: Uint8Array, options: ReadOptions): 
   const names = jointNames(doc.json.nodes!, order);
   const jointOfNode = new Map(order.map((n, j) => [n, j]));
   const humanoid = vrmToCanonical(bones, names, jointOfNode, (r) => { throw new GltfError(fileName, r); });
-  return { format: 'vrma', motion: read.motion, unitsChoice: { ...GLTF_UNITS }, warnings, clips, clipIndex, humanoid };
+  const unitsChoice = applyGltfUnits(read.motion, options.units);
+  return { format: 'vrma', motion: read.motion, unitsChoice, warnings, clips, clipIndex, humanoid };
 }) satisfies MotionReader;

@@ -62,11 +62,11 @@ export function bvhPair(file: string, from: number, count: number, name = 'clip'
   return { text, motion: imported.fileMotion, bones, clip: new AnimationClip(name, -1, tracks) };
 }
 
-/** The clip with only keys `keep` (indices) on every track, optionally STEP. */
-export function subsetClip(clip: AnimationClip, keep: number[], name: string, step = false): AnimationClip {
+/** The clip with only keys `keep` (indices) on every track, optionally STEP, key times through `warp` (s -> s). */
+export function subsetClip(clip: AnimationClip, keep: number[], name: string, step = false, warp = (t: number) => t): AnimationClip {
   const tracks = clip.tracks.map((t) => {
     const n = t.getValueSize();
-    const times = keep.map((k) => t.times[k]);
+    const times = keep.map((k) => warp(t.times[k]));
     const values = keep.flatMap((k) => Array.from(t.values.subarray(k * n, k * n + n)));
     const out = t instanceof QuaternionKeyframeTrack ? new QuaternionKeyframeTrack(t.name, times, values) : new VectorKeyframeTrack(t.name, times, values);
     if (step) out.setInterpolation(InterpolateDiscrete);
