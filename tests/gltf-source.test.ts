@@ -5,7 +5,7 @@
  * (GLTFLoader + AnimationMixer), to 0.1 cm per joint and frame; clips chosen by name and index; bad files.
  */
 import { describe, expect, it } from 'vitest';
-import { GltfError, motionPositions, readGltf, writeGlb, type Motion } from '../src/index.js';
+import { GltfError, motionPositions, readGltf, type Motion } from '../src/index.js';
 import { readGltfMotion } from '../src/gltf/motion.js';
 import { frameGrid } from '../src/gltf/sampler.js';
 import { bvhPair, editGlb, exportGlb, subsetClip, toCubicSpline } from './helpers/gltf-clips.js';
@@ -32,7 +32,6 @@ function worstVs(read: Motion, ref: ArrayLike<number>, names: string[]): number 
       worst = Math.max(worst, d);
     });
   }
-  if (process.env.SHOW_WORST) console.log('worst cm', worst.toFixed(5), 'frames', F);
   return worst;
 }
 
@@ -251,12 +250,11 @@ describe('readGltfMotion: bad files fail with one line naming the file', () => {
   });
 
   it('scale channels: ignored with a warning when not 1', async () => {
-    const glb = editGlb(await small(), (json, bin) => {
+    const glb = editGlb(await small(), (json) => {
       const anim = json.animations![0];
       const s = anim.samplers[anim.channels.find((c: { target: { path: string } }) => c.target.path === 'translation').sampler];
       anim.channels.push({ sampler: anim.samplers.length, target: { node: 0, path: 'scale' } });
       anim.samplers.push({ ...s }); // the translation values read as a scale: not 1
-      void bin;
     });
     const read = await readGltfMotion(glb, { fileName: 'scale.glb' });
     expect(read.warnings.some((w) => /scale channels are ignored/.test(w))).toBe(true);
@@ -264,6 +262,5 @@ describe('readGltfMotion: bad files fail with one line naming the file', () => {
 
   it('not a glTF file', async () => {
     await expect(readGltfMotion(new TextEncoder().encode('HIERARCHY'), { fileName: 'x.glb' })).rejects.toThrow(/^x\.glb: not a glTF file/);
-    void writeGlb;
   });
 });

@@ -6,8 +6,8 @@
  */
 import { describe, expect, it } from 'vitest';
 import { Object3D, VectorKeyframeTrack, AnimationClip } from 'three';
-import { GltfError, motionPositions, type GltfJson, type Motion } from '../src/index.js';
-import { readVrmaMotion } from '../src/vrma/read.js';
+import { GltfError, motionPositions, readGltf, type GltfJson, type Motion } from '../src/index.js';
+import { isVrma, readVrmaMotion } from '../src/vrma/read.js';
 import { readGltfMotion } from '../src/gltf/motion.js';
 import { bvhPair, editGlb, exportGlb } from './helpers/gltf-clips.js';
 
@@ -68,6 +68,7 @@ async function makeVrma(options: { frames?: number; bones?: (b: Record<string, {
 describe('readVrmaMotion', () => {
   it('reads the humanoid bones as the BVH moves them (0.1 cm), with the humanoid map; expressions and lookAt ignored', async () => {
     const { pair, vrma } = await makeVrma();
+    expect(isVrma(readGltf(vrma).json)).toBe(true);
     const read = await readVrmaMotion(vrma, { fileName: 'walk.vrma' });
     expect(read.format).toBe('vrma');
     expect(read.clips).toEqual(['vrma']);
@@ -102,7 +103,7 @@ describe('readVrmaMotion', () => {
     expect(read.motion.skeleton.names).toContain('Spine1');
   });
 
-  it('bad files: no humanoid bones, no extension, no animation, truncated', async () => {
+  it('bad files: no humanoid bones, no extension, no animation, no bone moved, zero length, NaN keys, truncated', async () => {
     const { vrma } = await makeVrma({ frames: 10 });
     const noBones = editGlb(vrma, (json) => { json.extensions!.VRMC_vrm_animation.humanoid.humanBones = {}; });
     await expect(readVrmaMotion(noBones, { fileName: 'a.vrma' })).rejects.toThrow(/^a\.vrma: is a VRM Animation without humanoid bones/);
@@ -110,6 +111,20 @@ describe('readVrmaMotion', () => {
     await expect(readVrmaMotion(noExt, { fileName: 'b.vrma' })).rejects.toThrow(/^b\.vrma: is not a VRM Animation/);
     const noAnim = editGlb(vrma, (json) => { delete json.animations; });
     await expect(readVrmaMotion(noAnim, { fileName: 'c.vrma' })).rejects.toThrow(/^c\.vrma: has no animation/);
+    const onlyFace = editGlb(vrma, (json) => {
+      const happy = json.extensions!.VRMC_vrm_animation.expressions.preset.happy.node;
+      json.animations![0].channels = json.animations![0].channels.filter((c: { target: { node: number } }) => c.target.node === happy);
+    });
+    await expect(readVrmaMotion(onlyFace, { fileName: 'e.vrma' })).rejects.toThrow(/^e\.vrma: animation 'vrma' moves none of the skeleton's nodes/);
+    const zero = editGlb(vrma, (json) => {
+      for (const s of json.animations![0].samplers) { json.accessors![s.input].count = 1; json.accessors![s.output].count = 1; }
+    });
+    await expect(readVrmaMotion(zero, { fileName: 'f.vrma' })).rejects.toThrow(/^f\.vrma: animation 'vrma' has zero length/);
+    const nan = editGlb(vrma, (json, bin) => {
+      const acc = json.accessors![json.animations![0].samplers[0].output];
+      new DataView(bin.buffer).setFloat32((json.bufferViews![acc.bufferView].byteOffset ?? 0) + (acc.byteOffset ?? 0), NaN, true);
+    });
+    await expect(readVrmaMotion(nan, { fileName: 'g.vrma' })).rejects.toThrow(/^g\.vrma: animation 'vrma' channel 0: .*value 0 is NaN/);
     const err = await readVrmaMotion(vrma.subarray(0, 100), { fileName: 'd.vrma' }).catch((e: unknown) => e);
     expect(err).toBeInstanceOf(GltfError);
     expect((err as Error).message).toMatch(/^d\.vrma: truncated GLB/);

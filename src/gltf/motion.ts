@@ -17,7 +17,7 @@
  *    node's world rotation for W_parent, its position the root node's translation through its parent node's
  *    world matrix. Metres -> cm. Translation channels on other joints that leave their rest go to
  *    `Motion.translations` (rest vector through the parent's rest world matrix). Scale channels are ignored
- *    (a warning when they are not 1).
+ *    (the rest scale is kept; a warning when they leave it, i.e. are not 1 for a node without a scale).
  */
 import type { Motion, Skeleton, Units, UnitsChoice } from '../types.js';
 import { UNIT_SCALE } from '../bvh/units.js';
@@ -120,7 +120,12 @@ export async function readNodeMotion(doc: GltfDocument, options: NodeMotionOptio
     const j = jointOfNode.get(ch.node);
     if (j === undefined) { if (!options.quietNodes?.has(ch.node)) outside.add(nodes[ch.node].name ?? `node${ch.node}`); continue; }
     if (ch.path === 'scale') {
-      for (let v = 0; v < ch.values.length; v++) badScale = Math.max(badScale, Math.abs(ch.values[v] - 1));
+      // Compared with the node's rest scale, which is what the motion keeps (CUBICSPLINE: values, not tangents).
+      const restScale = nodes[ch.node].scale ?? [1, 1, 1];
+      const cubic = ch.interpolation === 'CUBICSPLINE';
+      for (let v = 0; v < ch.values.length; v++) {
+        if (!cubic || Math.floor(v / 3) % 3 === 1) badScale = Math.max(badScale, Math.abs(ch.values[v] - restScale[v % 3]));
+      }
       continue;
     }
     if (ch.path === 'translation' && j > 0 && !readTranslations) continue;
@@ -130,7 +135,7 @@ export async function readNodeMotion(doc: GltfDocument, options: NodeMotionOptio
     const list = [...outside];
     warnings.push(`animation '${name}' moves ${list.length} node(s) outside the skeleton, ignored: ${list.slice(0, 8).join(', ')}${list.length > 8 ? ', ...' : ''}`);
   }
-  if (badScale > 1e-4) warnings.push(`animation '${name}': scale channels are ignored (they differ from 1 by up to ${badScale.toPrecision(3)})`);
+  if (badScale > 1e-4) warnings.push(`animation '${name}': scale channels are ignored (they leave the rest scale by up to ${badScale.toPrecision(3)})`);
   if (!used.length) fail(`animation '${name}' moves none of the skeleton's nodes (it targets no rotation or translation of them)`);
 
   // Frame grid.

@@ -12,12 +12,17 @@
  * Expression and lookAt tracks are ignored (a warning says so).
  */
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
-import { GltfError, readGltf, type GltfDocument } from '../gltf/container.js';
+import { GltfError, readGltf, type GltfDocument, type GltfJson } from '../gltf/container.js';
 import { jointNames, nodeWorldMatrices, vrmToCanonical } from '../gltf/rig.js';
 import { applyGltfUnits, chooseGltfAnimation, readNodeMotion } from '../gltf/motion.js';
 
 /** The name of the VRM Animation extension. */
 export const VRMA_EXTENSION = 'VRMC_vrm_animation';
+
+/** Whether a parsed glTF JSON is a VRM Animation (declares {@link VRMA_EXTENSION}), for content sniffing. */
+export function isVrma(json: GltfJson): boolean {
+  return !!json.extensions?.[VRMA_EXTENSION] || (Array.isArray(json.extensionsUsed) && json.extensionsUsed.includes(VRMA_EXTENSION));
+}
 
 /** VRMA humanoid bone -> node index; expression and lookAt nodes. */
 export function vrmaBones(doc: GltfDocument): { bones: Record<string, number>; extraNodes: Set<number> } {
