@@ -167,6 +167,32 @@ describe('readGltfMotion on GLBs exported by three.js from BVH', () => {
     expect(cm.motion.rootPositions[1]).toBeCloseTo(read.motion.rootPositions[1] / 100, 4);
   });
 
+  it('a sparse accessor (some rotation keys replaced) reads as three.js plays it', async () => {
+    const pair = bvhPair('test.bvh', 40, 30);
+    const names = pair.motion.skeleton.names;
+    const glb = editGlb(await exportGlb(pair.bones, [pair.clip]), (json, bin) => {
+      const anim = json.animations![0];
+      const ch = anim.channels.find((c: { target: { node: number; path: string } }) => c.target.path === 'rotation' && json.nodes![c.target.node].name === 'LeftUpLeg');
+      const acc = json.accessors![anim.samplers[ch.sampler].output];
+      const extra = new Uint8Array(8 + 32);
+      const dv = new DataView(extra.buffer);
+      dv.setUint32(0, 10, true); dv.setUint32(4, 20, true); // keys 10 and 20 ...
+      [[0.5, 0, 0, Math.sqrt(0.75)], [0, 0.6, 0, 0.8]].flat().forEach((v, i) => dv.setFloat32(8 + i * 4, v, true)); // ... become these
+      const at = bin.length;
+      json.bufferViews!.push({ buffer: 0, byteOffset: at, byteLength: 8 }, { buffer: 0, byteOffset: at + 8, byteLength: 32 });
+      const nv = json.bufferViews!.length;
+      acc.sparse = { count: 2, indices: { bufferView: nv - 2, componentType: 5125 }, values: { bufferView: nv - 1 } };
+      const out = new Uint8Array(at + extra.length);
+      out.set(bin); out.set(extra, at);
+      return out;
+    });
+    const read = await readGltfMotion(glb, { fileName: 'sparse.glb' });
+    const played = await threePlayback(glb, read.motion, names);
+    expect(worstVs(read.motion, played, names)).toBeLessThan(0.1);
+    const dense = await readGltfMotion(await exportGlb(bvhPair('test.bvh', 40, 30).bones, [pair.clip]), { fileName: 'dense.glb' });
+    expect(worstVs(dense.motion, played, names)).toBeGreaterThan(1); // the substitution moved the leg
+  });
+
   it('frameGrid: the keys\' own rate where regular (24, 60, 1/0.033333, with gaps), else 30 fps', () => {
     const grid = (n: number, dt: number) => Float32Array.from({ length: n }, (_, i) => i * dt);
     expect(frameGrid([grid(49, 1 / 24)])).toMatchObject({ fps: 24, frameCount: 49, regular: true });

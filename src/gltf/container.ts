@@ -169,7 +169,10 @@ export async function bufferViewBytes(doc: GltfDocument, index: number): Promise
   return buf.subarray(start, start + view.byteLength);
 }
 
-/** An accessor's values as float64, `[count, components]` (normalized integers mapped to [-1, 1] / [0, 1]). */
+/**
+ * An accessor's values as float64, `[count, components]` (normalized integers mapped to [-1, 1] / [0, 1]; sparse
+ * accessors applied over their dense part, or over zeros).
+ */
 export async function readAccessor(doc: GltfDocument, index: number): Promise<{ values: Float64Array; components: number }> {
   const fail = (reason: string): never => { throw new GltfError(doc.fileName, reason); };
   const acc = doc.json.accessors?.[index] ?? fail(`accessor ${index} does not exist`);
@@ -177,8 +180,19 @@ export async function readAccessor(doc: GltfDocument, index: number): Promise<{ 
   const n = TYPE_SIZE[acc.type] ?? fail(`accessor ${index}: unknown type '${acc.type}'`);
   const count: number = acc.count;
   const values = new Float64Array(count * n);
-  if (acc.sparse) fail(`accessor ${index}: sparse accessors are not supported here`);
-  if (acc.bufferView === undefined) return { values, components: n };
+  const norm = acc.normalized && acc.componentType !== 5126;
+  if (acc.bufferView !== undefined) await readDense(doc, index, acc, comp, n, norm, values);
+  if (acc.sparse) await applySparse(doc, index, acc, comp, n, norm, values);
+  return { values, components: n };
+}
+
+type Component = { size: number; read: (dv: DataView, o: number) => number; max: number };
+
+/** The dense part of an accessor, into `values` `[count, n]`. */
+async function readDense(doc: GltfDocument, index: number, acc: Record<string, any>, comp: Component, n: number,
+  norm: boolean, values: Float64Array): Promise<void> {
+  const fail = (reason: string): never => { throw new GltfError(doc.fileName, reason); };
+  const count: number = acc.count;
   const bytes = await bufferViewBytes(doc, acc.bufferView);
   const view = doc.json.bufferViews![acc.bufferView];
   const stride: number = view.byteStride ?? view.extensions?.EXT_meshopt_compression?.byteStride ?? n * comp.size;
@@ -186,14 +200,35 @@ export async function readAccessor(doc: GltfDocument, index: number): Promise<{ 
   const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
   const base = acc.byteOffset ?? 0;
   if (count > 0 && base + (count - 1) * stride + n * comp.size > bytes.length) fail(`accessor ${index} runs past its bufferView`);
-  const norm = acc.normalized && acc.componentType !== 5126;
   for (let i = 0; i < count; i++) {
     for (let k = 0; k < n; k++) {
       const v = comp.read(dv, base + i * stride + k * comp.size);
       values[i * n + k] = norm ? Math.max(v / comp.max, -1) : v;
     }
   }
-  return { values, components: n };
+}
+
+/** Sparse substitution (glTF 2.0, 3.6.2.3): `sparse.count` elements at `indices` replaced by tightly packed `values`. */
+async function applySparse(doc: GltfDocument, index: number, acc: Record<string, any>, comp: Component, n: number,
+  norm: boolean, values: Float64Array): Promise<void> {
+  const fail = (reason: string): never => { throw new GltfError(doc.fileName, `accessor ${index} (sparse): ${reason}`); };
+  const sp = acc.sparse;
+  const m: number = sp.count;
+  const idxComp = COMPONENT[sp.indices?.componentType] ?? fail(`unknown indices componentType ${sp.indices?.componentType}`);
+  const idxBytes = await bufferViewBytes(doc, sp.indices.bufferView);
+  const valBytes = await bufferViewBytes(doc, sp.values?.bufferView ?? fail('no values'));
+  const io = sp.indices.byteOffset ?? 0, vo = sp.values.byteOffset ?? 0;
+  if (io + m * idxComp.size > idxBytes.length || vo + m * n * comp.size > valBytes.length) fail('runs past its bufferView');
+  const di = new DataView(idxBytes.buffer, idxBytes.byteOffset, idxBytes.byteLength);
+  const dv = new DataView(valBytes.buffer, valBytes.byteOffset, valBytes.byteLength);
+  for (let e = 0; e < m; e++) {
+    const i = idxComp.read(di, io + e * idxComp.size);
+    if (!(i < acc.count)) fail(`index ${i} is outside its ${acc.count} elements`);
+    for (let k = 0; k < n; k++) {
+      const v = comp.read(dv, vo + (e * n + k) * comp.size);
+      values[i * n + k] = norm ? Math.max(v / comp.max, -1) : v;
+    }
+  }
 }
 
 function pad4(n: number): number {
