@@ -5,11 +5,13 @@
  * and frame); the humanoid map; only hips translate; bad files.
  */
 import { describe, expect, it } from 'vitest';
-import { Object3D, VectorKeyframeTrack, AnimationClip } from 'three';
+import { AnimationClip, Object3D, QuaternionKeyframeTrack, VectorKeyframeTrack } from 'three';
 import { GltfError, motionPositions, readGltf, type GltfJson, type Motion } from '../src/index.js';
 import { isVrma, readVrmaMotion } from '../src/vrma/read.js';
 import { readGltfMotion } from '../src/gltf/motion.js';
 import { bvhPair, editGlb, exportGlb } from './helpers/gltf-clips.js';
+import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+import { VRMAnimationLoaderPlugin, type VRMAnimation } from '@pixiv/three-vrm-animation';
 
 /** LAFAN1 joint -> VRM 1.0 humanoid bone. */
 const LAFAN_VRM: Record<string, string> = {
@@ -45,7 +47,8 @@ async function makeVrma(options: { frames?: number; bones?: (b: Record<string, {
     return new VectorKeyframeTrack(t.name, times, Array.from(t.values, (v, i) => (i % 3 === 1 ? v + 0.1 : v)));
   });
   tracks.push(new VectorKeyframeTrack('happy.position', times, times.flatMap((t) => [Math.min(1, t), 0, 0])));
-  tracks.push(new VectorKeyframeTrack('lookAtTarget.position', times, times.flatMap((t) => [0, 1.5, 1 + t])));
+  // lookAt is a rotation track (the head's gaze), expressions a translation track whose x is the weight.
+  tracks.push(new QuaternionKeyframeTrack('lookAtTarget.quaternion', times, times.flatMap((t) => [0, Math.sin(t / 4), 0, Math.cos(t / 4)])));
   const clip = new AnimationClip('vrma', -1, tracks);
   const glb = await exportGlb(pair.bones, [clip], false, [happy, look]);
   const vrma = editGlb(glb, (json: GltfJson) => {
@@ -83,6 +86,37 @@ describe('readVrmaMotion', () => {
       LeftToeBase: 'LeftToe', RightToeBase: 'RightToe', LeftArm: 'LeftArm', LeftForeArm: 'LeftForeArm', RightHand: 'RightHand',
     });
     expect(Object.keys(read.humanoid!).length).toBe(22);
+  });
+
+  it('rotations and hips path equal @pixiv/three-vrm-animation\'s humanoid tracks (world-aligned rest frames)', async () => {
+    const { vrma } = await makeVrma({ frames: 60 });
+    const read = await readVrmaMotion(vrma, { fileName: 'walk.vrma' });
+    const loader = new GLTFLoader();
+    loader.register((parser) => new VRMAnimationLoaderPlugin(parser));
+    const warn = console.warn;
+    console.warn = () => {}; // it warns about BVHLoader's non-hips position tracks, which it ignores as the reader does
+    let va: VRMAnimation;
+    try {
+      const gltf = await loader.parseAsync(vrma.buffer.slice(vrma.byteOffset, vrma.byteOffset + vrma.byteLength) as ArrayBuffer, '');
+      va = gltf.userData.vrmAnimations[0];
+    } finally { console.warn = warn; }
+    const J = read.motion.skeleton.names.length, F = read.motion.frameCount;
+    let worstDot = 1;
+    for (const [joint, bone] of Object.entries(LAFAN_VRM)) {
+      const track = va.humanoidTracks.rotation.get(bone as never)!;
+      expect(track.times.length, bone).toBe(F);
+      const j = read.motion.skeleton.names.indexOf(joint);
+      for (let f = 0; f < F; f++) {
+        const q = read.motion.rotations.subarray((f * J + j) * 4, (f * J + j) * 4 + 4); // (w, x, y, z)
+        const t = track.values.subarray(f * 4, f * 4 + 4); // (x, y, z, w)
+        worstDot = Math.min(worstDot, Math.abs(q[0] * t[3] + q[1] * t[0] + q[2] * t[1] + q[3] * t[2]));
+      }
+    }
+    expect(worstDot).toBeGreaterThan(1 - 1e-6);
+    const hips = va.humanoidTracks.translation.get('hips' as never)!;
+    let worst = 0;
+    for (let i = 0; i < F * 3; i++) worst = Math.max(worst, Math.abs(hips.values[i] * 100 - read.motion.rootPositions[i]));
+    expect(worst).toBeLessThan(0.01);
   });
 
   it('only hips translate: a translation track on another bone is ignored (the glTF reader keeps it)', async () => {
