@@ -14,7 +14,8 @@
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
 import { GltfError, readGltf, type GltfDocument, type GltfJson } from '../gltf/container.js';
 import { jointNames, nodeWorldMatrices, vrmToCanonical } from '../gltf/rig.js';
-import { applyGltfUnits, chooseGltfAnimation, readNodeMotion } from '../gltf/motion.js';
+import { applyGltfUnits, chooseGltfAnimation } from '../gltf/motion.js';
+import { readNodeMotion } from '../gltf/node-motion.js';
 
 /** The name of the VRM Animation extension. */
 export const VRMA_EXTENSION = 'VRMC_vrm_animation';
