@@ -7,7 +7,7 @@
 import { describe, expect, it } from 'vitest';
 import { GltfError, motionPositions, readGltf, type Motion } from '../src/index.js';
 import { readGltfMotion } from '../src/gltf/motion.js';
-import { frameGrid } from '../src/gltf/sampler.js';
+import { frameGrid, sampleAt } from '../src/gltf/sampler.js';
 import { bvhPair, editGlb, exportGlb, subsetClip, toCubicSpline } from './helpers/gltf-clips.js';
 import { loadGlb, makeHumanoidGlb, mixerPositions } from './helpers/characters.js';
 import { blenderExport } from './helpers/blender.js';
@@ -191,6 +191,22 @@ describe('readGltfMotion on GLBs exported by three.js from BVH', () => {
     expect(worstVs(read.motion, played, names)).toBeLessThan(0.1);
     const dense = await readGltfMotion(await exportGlb(bvhPair('test.bvh', 40, 30).bones, [pair.clip]), { fileName: 'dense.glb' });
     expect(worstVs(dense.motion, played, names)).toBeGreaterThan(1); // the substitution moved the leg
+  });
+
+  it('sampleAt: CUBICSPLINE is exact on a cubic, LINEAR lerps and slerps, STEP holds, ends hold', () => {
+    const times = [0, 0.4, 1, 1.5];
+    const p = (t: number) => t * t * t - 2 * t, dp = (t: number) => 3 * t * t - 2;
+    const cubic = times.flatMap((t) => [dp(t), p(t), dp(t)]);
+    const at = [-1, 0.1, 0.5, 0.9, 1.2, 2];
+    const got = sampleAt(times, cubic, 1, 'CUBICSPLINE', at, false);
+    at.forEach((t, i) => expect(got[i]).toBeCloseTo(p(Math.min(1.5, Math.max(0, t))), 12));
+    expect(Array.from(sampleAt([0, 1], [0, 10], 1, 'LINEAR', [0.25], false))).toEqual([2.5]);
+    expect(Array.from(sampleAt([0, 1, 2], [0, 10, 20], 1, 'STEP', [0.99, 1, 1.5, 3], false))).toEqual([0, 10, 10, 20]);
+    // 0 and 90 degrees about z (x, y, z, w); the second key on the far hemisphere: the short way, 45 degrees.
+    const h = Math.SQRT1_2;
+    const q = sampleAt([0, 1], [0, 0, 0, 1, 0, 0, -h, -h], 4, 'LINEAR', [0.5], true);
+    const s = Math.sign(q[3]);
+    [0, 0, Math.sin(Math.PI / 8), Math.cos(Math.PI / 8)].forEach((v, k) => expect(s * q[k]).toBeCloseTo(v, 12));
   });
 
   it('frameGrid: the keys\' own rate where regular (24, 60, 1/0.033333, with gaps), else 30 fps', () => {

@@ -118,7 +118,7 @@ export function selectChannels(channels: NodeChannel[], nodes: GltfNode[], order
 }
 
 /** A node's rest local rotation `[4]` (w, x, y, z) and translation `[3]` (scene units), from `matrix` when it has one. */
-interface RestLocal { r: Float64Array; t: Float64Array }
+export interface RestLocal { r: Float64Array; t: Float64Array }
 
 function restLocal(node: GltfNode, world: Mat4[], parent: Int32Array, n: number): RestLocal {
   const local = parent[n] >= 0 ? mat4Multiply(mat4InvertAffine(world[parent[n]]), world[n]) : world[n];
@@ -130,7 +130,7 @@ function restLocal(node: GltfNode, world: Mat4[], parent: Int32Array, n: number)
 }
 
 /** Node-local transforms per frame: `rot` `[F, J, 4]` (w, x, y, z), `pos` `[F, J, 3]` (scene units); `moved[j]` when a non-root joint's translation is animated. */
-interface LocalTransforms { rot: Float64Array; pos: Float64Array; moved: Uint8Array; frameCount: number }
+export interface LocalTransforms { rot: Float64Array; pos: Float64Array; moved: Uint8Array; frameCount: number }
 
 /** Sample every used channel at the frame times `at` `[F]` (s) over the nodes' rest transforms. */
 export function sampleNodeTransforms(used: NodeChannel[], order: number[], rests: RestLocal[], at: Float64Array): LocalTransforms {
