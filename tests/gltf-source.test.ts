@@ -13,7 +13,7 @@ import { loadGlb, makeHumanoidGlb, mixerPositions } from './helpers/characters.j
 import { blenderExport } from './helpers/blender.js';
 import { dataFile, readData } from './helpers/data.js';
 import { bvhFrames } from './helpers/gltf-clips.js';
-import { addAnimationToGltf, canonicalToMotion, copyRetarget, importBvh, rigFromGltf } from '../src/index.js';
+import { addAnimationToGltf, canonicalise, canonicalToMotion, copyRetarget, importBvh, rigFromGltf } from '../src/index.js';
 import { readFileSync } from 'node:fs';
 
 /**
@@ -245,6 +245,12 @@ describe('readGltfMotion on GLBs exported by Blender 3.4 from BVH (tests/helpers
       expect(read.warnings).toEqual([]);
       const r = fkOf(bvh.fileMotion);
       expect(worstVs(read.motion, r.ref, r.names)).toBeLessThan(0.1);
+      // And on the canonical skeleton, as importMotion will canonicalise it: the BVH's canonical clip.
+      const canon = canonicalise(read.motion, { name: c.file }).clip;
+      const a = motionPositions(canon), b = motionPositions(bvh.clip);
+      let worst = 0;
+      for (let i = 0; i < c.frames * 22 * 3; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+      expect(worst).toBeLessThan(0.1);
     }, 120_000);
   }
 });
