@@ -23,7 +23,7 @@ import { basename, dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
-import { cmdBatch } from './batch.js';
+import { cmdBatch, cmdCanonicalMany } from './batch.js';
 import { AsfPairError, loadAsfAmc, type AsfPair } from './asf.js';
 import {
   AsfError, BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
@@ -54,6 +54,7 @@ const USAGE = `usage:
                          (every motion file under SRC_DIR; N worker threads, default one per core; a rerun
                           skips outputs newer than their source; failures are listed at the end)
   tdcn-retarget canonical SRC --out OUT.json [--units U]
+  tdcn-retarget canonical SRC... --out-dir DIR [--jobs N] [--units U]   (DIR/<stem>.json each; a JSON line per file on stdout)
   tdcn-retarget presets`;
 
 const UNITS = ['cm', 'm', 'mm', 'inch', 'cmu'];
@@ -486,7 +487,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const preset = isPreset(targetSpec);
   const character = CHARACTER_FILE.test(targetSpec);
   if (!preset && !character && !MOTION_FILE.test(targetSpec)) {
-    throw new UsageError(`--target '${targetSpec}' is neither a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character nor a .bvh, .fbx or .vrma skeleton`);
+    throw new UsageError(`--target '${targetSpec}' is neither a .bvh file nor a preset (${TARGET_PRESETS.map((p) => p.name).join(', ')}) nor a .glb, .gltf or .vrm character nor an .fbx or .vrma skeleton`);
   }
   if (format === 'glb' && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh or OUT.vrma for other targets');
   if (preset && (values['target-units'] !== undefined || values['target-map'] !== undefined)) {
@@ -532,25 +533,32 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   }
 }
 
-async function cmdCanonical(argv: string[]): Promise<void> {
-  const { values, positionals } = parse(argv, {
-    out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' }, asf: { type: 'string' }, amc: { type: 'string' },
-  });
-  if (positionals.length !== 1) throw new UsageError('canonical takes one motion file');
-  if (!values.out) throw new UsageError('canonical needs --out OUT.json');
-  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }, ...pairInputs(values)], false);
-  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined, pairOf(values));
-  printWarnings(imp.warnings);
+/** The canonical clip file of a source (docs/ARCHITECTURE.md, "The canonical clip file"), as JSON text. */
+export function canonicalClipJson(path: string, imp: MotionSource): string {
   const { clip, rig } = imp;
   const offsets = Array.from(clip.skeleton.offsets);
   offsets[0] = offsets[1] = offsets[2] = 0;
-  const json = {
-    file: imp.fileName, fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
+  return JSON.stringify({
+    file: path, fps: clip.fps, frames: clip.frameCount, units: imp.units, scale: imp.scale,
     report: rig.report, joints: clip.skeleton.names, parents: Array.from(clip.skeleton.parents), offsets,
     rotations: Array.from(clip.rotations), root: Array.from(clip.rootPositions),
     filePositions: Array.from(canonicalJointPositions(imp)),
-  };
-  writeAtomic(values.out as string, JSON.stringify(json));
+  });
+}
+
+async function cmdCanonical(argv: string[]): Promise<number> {
+  const { values, positionals } = parse(argv, {
+    out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' },
+    'out-dir': { type: 'string' }, jobs: { type: 'string', short: 'j' }, asf: { type: 'string' }, amc: { type: 'string' },
+  });
+  if (values['out-dir'] !== undefined) return cmdCanonicalMany(values, positionals);
+  if (positionals.length !== 1) throw new UsageError('canonical takes one motion file (or several with --out-dir DIR)');
+  if (!values.out) throw new UsageError('canonical needs --out OUT.json (or --out-dir DIR for several files)');
+  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }, ...pairInputs(values)], false);
+  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined, pairOf(values));
+  printWarnings(imp.warnings);
+  writeAtomic(values.out as string, canonicalClipJson(imp.fileName, imp));
+  return 0;
 }
 
 function cmdPresets(): void {
@@ -566,7 +574,7 @@ export async function main(argv: string[]): Promise<number> {
     switch (cmd) {
       case 'inspect': await cmdInspect(rest); break;
       case 'retarget': await cmdRetarget(rest); break;
-      case 'canonical': await cmdCanonical(rest); break;
+      case 'canonical': return await cmdCanonical(rest);
       case 'presets': cmdPresets(); break;
       case 'batch': {
         const { values, positionals } = parse(rest, {
