@@ -551,6 +551,9 @@ async function cmdCanonical(argv: string[]): Promise<number> {
     out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' },
     'out-dir': { type: 'string' }, jobs: { type: 'string', short: 'j' }, asf: { type: 'string' }, amc: { type: 'string' },
   });
+  if (values['out-dir'] !== undefined && (values.asf !== undefined || values.amc !== undefined)) {
+    throw new UsageError('--asf/--amc name the other half of one file; with --out-dir each AMC clip takes the one .asf in its folder');
+  }
   if (values['out-dir'] !== undefined) return cmdCanonicalMany(values, positionals);
   if (positionals.length !== 1) throw new UsageError('canonical takes one motion file (or several with --out-dir DIR)');
   if (!values.out) throw new UsageError('canonical needs --out OUT.json (or --out-dir DIR for several files)');
