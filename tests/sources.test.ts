@@ -80,7 +80,7 @@ describe('importMotion', () => {
     const png = new Uint8Array([0x89, 0x50, 0x4e, 0x47, 13, 10, 26, 10, 0, 0]);
     const err = await importMotion(png, { fileName: 'photo.bvh' }).catch((e) => e);
     expect(err).toBeInstanceOf(SourceError);
-    expect(err.message).toBe('photo.bvh: is a PNG image, not a motion file (readable: BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma))');
+    expect(err.message).toBe('photo.bvh: is a PNG image, not a motion file (readable: BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma), ASF/AMC pairs)');
     expect(err.message).not.toMatch(/\n/);
   });
 

@@ -14,8 +14,8 @@ import { Worker } from 'node:worker_threads';
 import { METHODS, type Method, type Units } from '../index.js';
 import { UsageError, isPreset, mapOption, modelDirOf, unitsOption } from './main.js';
 
-/** The motion files a batch reads (every format importMotion reads). */
-export const BATCH_SOURCE = /\.(bvh|fbx|glb|gltf|vrma)$/i;
+/** The motion files a batch reads (every format the library reads; an .amc finds the one .asf in its folder). */
+export const BATCH_SOURCE = /\.(bvh|fbx|glb|gltf|vrma|amc)$/i;
 
 /** What every worker is set up with. */
 export interface BatchSetup {

@@ -13,6 +13,7 @@ import { cleanFeet, sourceFootContacts, type CleanFeetOptions, type SourceFootCo
 
 /** The retargeting methods: the network (`tdcn`) and the classical copy of local rotations (`copy`). */
 export const METHODS = ['tdcn', 'copy'] as const;
+/** One of {@link METHODS}. */
 export type Method = (typeof METHODS)[number];
 
 /** Whatever runs the network: the library's `Retargeter`, or the page's worker client with the same method. */

@@ -42,7 +42,7 @@ export interface ImportMotionOptions {
 }
 
 /** The formats `importMotion` reads, in words (for messages and docs). */
-export const READABLE_FORMATS = 'BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma)';
+export const READABLE_FORMATS = 'BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma), ASF/AMC pairs';
 
 async function fbxReader(fileName: string): Promise<MotionReader> {
   try {
