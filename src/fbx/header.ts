@@ -54,7 +54,8 @@ export function readFbxHeader(bytes: Uint8Array, fileName: string): FbxHeader {
 
 // ---- binary ---------------------------------------------------------------------------------------------
 
-class Cursor {
+/** Reads little-endian values from the bytes, throwing a truncation FbxError past the end. */
+export class Cursor {
   readonly view: DataView;
   constructor(readonly bytes: Uint8Array, public at: number, readonly fileName: string) {
     this.view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
@@ -70,9 +71,15 @@ class Cursor {
 }
 
 /** One node record's head: where it ends, its property count and bytes, its name. */
-interface RecordHead { end: number; propCount: number; propBytes: number; name: string; start: number }
+export interface RecordHead { end: number; propCount: number; propBytes: number; name: string; start: number }
 
-function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
+/** A cursor just past the binary header (byte 27), for walking the top-level records. */
+export function binaryCursor(bytes: Uint8Array, fileName: string): Cursor {
+  return new Cursor(bytes, 27, fileName);
+}
+
+/** The head of the node record at the cursor (null for a null record); checks its end offset. */
+export function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
   const start = c.at;
   const end = wide ? c.u64() : c.u32();
   const propCount = wide ? c.u64() : c.u32();

@@ -2,7 +2,7 @@
  * The skeleton inside FBXLoader's scene graph and its rest pose.
  *
  * Joints: the bones (LimbNode and Root models, and every model a skin cluster links, which the loader makes
- * `Bone`s), plus Null models that sit between bones. When the bones form several trees, the largest is the
+ * `Bone`s), plus Null models that sit between bones; in a file without bones, the trees of Null models. When the bones form several trees, the largest is the
  * skeleton (a warning names the others). Order: depth-first from the root, so parents come before children.
  *
  * Rest pose (world matrices in the scene's frame, file units): a bone a skin cluster links rests at its
@@ -49,6 +49,16 @@ function candidates(root: Object3D): Set<Object3D> {
   return out;
 }
 
+/** Null models (FBXLoader makes them Groups) below the scene root that have a Null parent or child. */
+function nullModels(root: Object3D): Set<Object3D> {
+  const isNull = (o: Object3D) => o !== root && o.type === 'Group' && (o as { ID?: number }).ID !== undefined;
+  const out = new Set<Object3D>();
+  root.traverse((o) => {
+    if (isNull(o) && ((o.parent && isNull(o.parent)) || o.children.some(isNull))) out.add(o);
+  });
+  return out;
+}
+
 /**
  * The skeleton and its rest pose.
  * @param root FBXLoader's scene root (its world matrices up to date)
@@ -58,8 +68,12 @@ function candidates(root: Object3D): Set<Object3D> {
 export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string): FbxJoints {
   const warnings: string[] = [];
   root.updateMatrixWorld(true);
-  const joints = candidates(root);
-  if (joints.size === 0) throw new FbxError(fileName, 'has no skeleton (no LimbNode, Root or skinned bone models)');
+  let joints = candidates(root);
+  if (joints.size === 0) {
+    joints = nullModels(root);
+    if (joints.size < 2) throw new FbxError(fileName, 'has no skeleton (no LimbNode, Root or skinned bone models, nor a tree of Null models)');
+    warnings.push(`the file has no LimbNode bones; its Null models were read as the skeleton`);
+  }
   // Step 1: the trees (a joint whose parent is not a joint starts one); keep the largest.
   const roots: Object3D[] = [];
   for (const o of joints) if (!o.parent || !joints.has(o.parent)) roots.push(o);

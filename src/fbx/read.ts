@@ -3,13 +3,14 @@
  * library's conventions (cm, Y up; see src/types.ts and the contract in src/source/reader.ts).
  *
  * Steps: (1) check the file and read GlobalSettings ourselves (header.ts), (2) parse it with three's
- * FBXLoader (scene.ts), (3) pick the skeleton and its rest pose (joints.ts), (4) choose the clip, frame rate
+ * FBXLoader (scene.ts) and check the raw curve keys (keys.ts), (3) pick the skeleton and its rest pose (joints.ts), (4) choose the clip, frame rate
  * and units, (5) sample the clip at the file's frame rate and turn world poses into local rotations
  * (sample.ts).
  */
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
 import { FbxError } from './error.js';
 import { readFbxHeader } from './header.js';
+import { checkCurveKeys } from './keys.js';
 import { pickJoints } from './joints.js';
 import { frameGrid, sampleMotion } from './sample.js';
 import { loadFbxScene } from './scene.js';
@@ -32,6 +33,7 @@ export const readFbxMotion: MotionReader = (bytes: Uint8Array, options: ReadOpti
   const warnings: string[] = [];
   const up = fbxUpCorrection(header.settings);
   if (up.warning) warnings.push(up.warning);
+  checkCurveKeys(bytes, header, fileName);
   const { root, clips } = loadFbxScene(bytes, fileName);
   const joints = pickJoints(root, up.matrix, fileName);
   warnings.push(...joints.warnings);
