@@ -42,11 +42,12 @@ describe('Blender FBX exports of registry clips', () => {
     { bvh: 'test.bvh', frames: 300, scale: 0.01, mixamoNames: false, withMesh: false }, // LAFAN1, cm: FBX cm = BVH cm
     { bvh: 'test.bvh', frames: 240, scale: 0.01, mixamoNames: true, withMesh: true }, // skin, clusters, bind pose
     { bvh: '01_01.bvh', frames: 360, scale: 1, mixamoNames: true, withMesh: false }, // CMU units, 120 fps
+    { bvh: 'test.bvh', frames: 100, scale: 0.01, mixamoNames: false, withMesh: false, zUp: true }, // UpAxis 2, armature the only root
   ];
   for (const c of cases) {
-    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? ', skinned mesh' : ''}: world positions within 0.1 cm of the BVH's`, () => {
+    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? ', skinned mesh' : ''}${c.zUp ? ', Z up' : ''}: world positions within 0.1 cm of the BVH's`, () => {
       const bvhPath = dataFile(c.bvh);
-      const fbxPath = blenderExport(bvhPath, { format: 'fbx', frames: c.frames, scale: c.scale, mixamoNames: c.mixamoNames, withMesh: c.withMesh });
+      const fbxPath = blenderExport(bvhPath, { format: 'fbx', frames: c.frames, scale: c.scale, mixamoNames: c.mixamoNames, withMesh: c.withMesh, zUp: c.zUp });
       const r = read(new Uint8Array(readFileSync(fbxPath)), fbxPath);
       const src = importBvh(readFileSync(bvhPath, 'utf8'), { fileName: c.bvh });
       expect(r.format).toBe('fbx');
@@ -125,6 +126,14 @@ describe('animated ASCII FBX (written from a motion)', () => {
     expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
     expect(worstRotationError(r.motion, src)).toBeLessThan(1e-4);
     expect(r.motion.translations).toBeDefined();
+    expect(r.warnings).toEqual([]);
+  });
+
+  it('a Z-up file (UpAxis 2, FrontAxis -Y) reads as the same Y-up motion', () => {
+    const src = testMotion(30, 30);
+    const r = read(enc(makeAnimatedFbx(src, { ...rig, upAxis: 'Z' })), 'zup.fbx');
+    expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
+    expect(worstRotationError(r.motion, src)).toBeLessThan(1e-4);
     expect(r.warnings).toEqual([]);
   });
 

@@ -22,6 +22,26 @@ export interface FbxHeader {
   settings: Map<string, FbxSetting>;
   /** Names of the top-level sections present (FBXHeaderExtension, GlobalSettings, Objects, Connections, ...). */
   sections: string[];
+  /** Binary only: byte offset of each GlobalSettings value (its type byte), for {@link withSetting}. */
+  settingAt: Map<string, number>;
+}
+
+/**
+ * A copy of the file with one integer GlobalSettings value replaced (the bytes themselves when it already
+ * has that value or lacks the setting). Binary: the 'I' value in place; ASCII: the number of its `P:` line.
+ */
+export function withIntSetting(bytes: Uint8Array, header: FbxHeader, name: string, value: number): Uint8Array {
+  if (header.settings.get(name) === value || !header.settings.has(name)) return bytes;
+  if (header.binary) {
+    const at = header.settingAt.get(name);
+    if (at === undefined || bytes[at] !== 0x49) return bytes; // 'I'
+    const copy = bytes.slice();
+    new DataView(copy.buffer, copy.byteOffset, copy.byteLength).setInt32(at + 1, value, true);
+    return copy;
+  }
+  const text = new TextDecoder('utf-8').decode(bytes);
+  const line = new RegExp(`(P:\\s*"${name}"\\s*,\\s*"[^"]*"\\s*,\\s*"[^"]*"\\s*,\\s*"[^"]*"\\s*,\\s*)[-+0-9]+`);
+  return new TextEncoder().encode(text.replace(line, `$1${value}`));
 }
 
 const MAGIC = 'Kaydara FBX Binary  \0';
@@ -96,10 +116,11 @@ export function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
 }
 
 /** Scalar and string properties of a record (arrays and raw data are skipped and read as NaN). */
-function readProperties(c: Cursor, head: RecordHead): FbxSetting[] {
+function readProperties(c: Cursor, head: RecordHead, at?: number[]): FbxSetting[] {
   const out: FbxSetting[] = [];
   const stop = c.at + head.propBytes;
   for (let i = 0; i < head.propCount; i++) {
+    at?.push(c.at);
     const type = String.fromCharCode(c.u8());
     switch (type) {
       case 'Y': c.need(2); out.push(c.view.getInt16(c.at, true)); c.at += 2; break;
@@ -120,7 +141,7 @@ function readProperties(c: Cursor, head: RecordHead): FbxSetting[] {
 }
 
 /** The `P` records under GlobalSettings/Properties70: name -> value (the 5th property). */
-function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, into: Map<string, FbxSetting>): void {
+function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, into: Map<string, FbxSetting>, valueAt: Map<string, number>): void {
   c.at += settingsHead.propBytes;
   while (c.at < settingsHead.end) {
     const child = readRecordHead(c, wide);
@@ -130,8 +151,9 @@ function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, 
     while (c.at < child.end) {
       const p = readRecordHead(c, wide);
       if (!p) break;
-      const props = readProperties(c, p);
-      if (p.name === 'P' && typeof props[0] === 'string' && props.length >= 5) into.set(props[0], props[4]);
+      const at: number[] = [];
+      const props = readProperties(c, p, at);
+      if (p.name === 'P' && typeof props[0] === 'string' && props.length >= 5) { into.set(props[0], props[4]); valueAt.set(props[0], at[4]); }
       c.at = p.end;
     }
     c.at = child.end;
@@ -143,18 +165,19 @@ function readBinaryHeader(bytes: Uint8Array, fileName: string): FbxHeader {
   const version = c.u32();
   const wide = version >= 7500;
   const settings = new Map<string, FbxSetting>();
+  const settingAt = new Map<string, number>();
   const sections: string[] = [];
   for (;;) {
     const head = readRecordHead(c, wide);
     if (!head) break;
     sections.push(head.name);
-    if (head.name === 'GlobalSettings') readBinarySettings(c, head, wide, settings);
+    if (head.name === 'GlobalSettings') readBinarySettings(c, head, wide, settings, settingAt);
     c.at = head.end;
   }
   if (!sections.includes('Objects') || !sections.includes('Connections')) {
     throw new FbxError(fileName, `is truncated or incomplete (binary FBX without ${sections.includes('Objects') ? 'Connections' : 'Objects'})`);
   }
-  return { binary: true, version, settings, sections };
+  return { binary: true, version, settings, sections, settingAt };
 }
 
 // ---- ASCII ----------------------------------------------------------------------------------------------
@@ -199,5 +222,5 @@ function readAsciiHeader(bytes: Uint8Array, fileName: string): FbxHeader {
     }
   }
   if (!sections.includes('Objects')) throw new FbxError(fileName, 'is incomplete (ASCII FBX without an Objects section)');
-  return { binary: false, version, settings, sections };
+  return { binary: false, version, settings, sections, settingAt: new Map() };
 }

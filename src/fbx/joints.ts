@@ -5,7 +5,7 @@
  * `Bone`s), plus Null models that sit between bones; in a file without bones, the trees of Null models. When the bones form several trees, the largest is the
  * skeleton (a warning names the others). Order: depth-first from the root, so parents come before children.
  *
- * Rest pose (world matrices in the scene's frame, file units): a bone a skin cluster links rests at its
+ * Rest pose (world matrices in the library's axes, file units): a bone a skin cluster links rests at its
  * cluster's TransformLink (the bind pose: FBXLoader keeps it as the inverse of the skeleton's bone inverse);
  * every other joint at the pose the loader built (the BindPose node's matrix where the file has one, else
  * the node's Lcl values with pre/post rotations and pivots).
@@ -61,11 +61,11 @@ function nullModels(root: Object3D): Set<Object3D> {
 
 /**
  * The skeleton and its rest pose.
- * @param root FBXLoader's scene root (its world matrices up to date)
- * @param upCorrection the loader's axis correction applied above the file's global frame (`[16]`)
+ * @param root the scene (scene.ts: the loader's root under a Group holding the axis conversion)
+ * @param axes the axis conversion, applied above the file's global frame (where TransformLinks live)
  * @throws {FbxError} when the file has no bones
  */
-export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string): FbxJoints {
+export function pickJoints(root: Group, axes: Matrix4, fileName: string): FbxJoints {
   const warnings: string[] = [];
   root.updateMatrixWorld(true);
   let joints = candidates(root);
@@ -98,7 +98,7 @@ export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string)
     const sk = (o as SkinnedMesh).isSkinnedMesh ? (o as SkinnedMesh).skeleton : undefined;
     if (!sk) return;
     sk.bones.forEach((b, i) => {
-      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, upCorrection.clone().multiply(sk.boneInverses[i].clone().invert()));
+      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, axes.clone().multiply(sk.boneInverses[i].clone().invert()));
     });
   });
   const restWorld = new Float64Array(objects.length * 16);

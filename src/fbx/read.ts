@@ -14,7 +14,7 @@ import { checkCurveKeys } from './keys.js';
 import { pickJoints } from './joints.js';
 import { frameGrid, sampleMotion } from './sample.js';
 import { loadFbxScene } from './scene.js';
-import { fbxFrameRate, fbxUnits, fbxUpCorrection } from './settings.js';
+import { fbxAxisConversion, fbxFrameRate, fbxUnits } from './settings.js';
 import type { AnimationClip } from 'three';
 
 /**
@@ -28,14 +28,25 @@ import type { AnimationClip } from 'three';
  *   clip, zero-length clip, NaN keys, too many frames
  */
 export const readFbxMotion: MotionReader = (bytes: Uint8Array, options: ReadOptions): MotionRead => {
+  try {
+    return readFbx(bytes, options);
+  } catch (e) {
+    if (e instanceof FbxError) throw e;
+    // anything else is a file this reader (or three) did not foresee: still one line naming the file
+    const msg = (e instanceof Error ? e.message : String(e)).split('\n')[0];
+    throw new FbxError(options.fileName, `could not be read: ${msg}`);
+  }
+};
+
+function readFbx(bytes: Uint8Array, options: ReadOptions): MotionRead {
   const fileName = options.fileName;
   const header = readFbxHeader(bytes, fileName);
   const warnings: string[] = [];
-  const up = fbxUpCorrection(header.settings);
-  if (up.warning) warnings.push(up.warning);
+  const axes = fbxAxisConversion(header.settings);
+  if (axes.warning) warnings.push(axes.warning);
   checkCurveKeys(bytes, header, fileName);
-  const { root, clips } = loadFbxScene(bytes, fileName);
-  const joints = pickJoints(root, up.matrix, fileName);
+  const { root, clips } = loadFbxScene(bytes, header, axes.matrix, fileName);
+  const joints = pickJoints(root, axes.matrix, fileName);
   warnings.push(...joints.warnings);
   if (clips.length === 0) throw new FbxError(fileName, 'has no animation stack; as a target it is a skeleton');
   const clipIndex = chooseClip(clips, options.clip, fileName);
@@ -46,7 +57,7 @@ export const readFbxMotion: MotionReader = (bytes: Uint8Array, options: ReadOpti
   const grid = frameGrid(clip, fps, fileName, options.maxFrames);
   const motion = sampleMotion(root, clip, joints, grid, unitsChoice.scale);
   return { format: 'fbx', motion, unitsChoice, warnings, clips: clips.map((c) => c.name), clipIndex };
-};
+}
 
 /** The clip by name or index (the first when not given). */
 function chooseClip(clips: AnimationClip[], want: string | number | undefined, fileName: string): number {

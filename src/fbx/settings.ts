@@ -1,6 +1,6 @@
 /**
  * GlobalSettings -> the reader's choices: units (UnitScaleFactor: cm per file unit), frame rate (TimeMode,
- * CustomFrameRate) and the axis correction FBXLoader applies (it turns a Z-up file to Y-up, nothing else).
+ * CustomFrameRate) and the conversion of the file's axes (UpAxis, FrontAxis, CoordAxis and signs) to Y up.
  */
 import { Matrix4 } from 'three';
 import { UNIT_SCALE } from '../bvh/units.js';
@@ -50,15 +50,23 @@ export function fbxFrameRate(settings: Map<string, FbxSetting>): { fps: number; 
 }
 
 /**
- * The correction FBXLoader puts above the file's global frame (-90 degrees about X for UpAxis 2), and a
- * warning for axis systems it leaves as they are (up axis X, or a negative up sign).
+ * The file's axis system -> the library's (X right, Y up, Z front, right-handed): the rows of the rotation
+ * are the file's CoordAxis, UpAxis and FrontAxis with their signs (defaults: Y up, Z front, X coord, all +).
+ * Y-up files get the identity, Z-up files (UpAxis 2, FrontAxis 1 sign -1) -90 degrees about X.
+ * FBXLoader's own correction (a rotation for UpAxis 2 only) is switched off by the caller.
  */
-export function fbxUpCorrection(settings: Map<string, FbxSetting>): { matrix: Matrix4; warning?: string } {
-  const up = num(settings.get('UpAxis')) ?? 1, sign = num(settings.get('UpAxisSign')) ?? 1;
-  const matrix = new Matrix4();
-  if (up === 2) matrix.makeRotationX(-Math.PI / 2);
-  const warning = up === 0 || sign < 0
-    ? `the file's up axis is ${sign < 0 ? '-' : '+'}${'XYZ'[up] ?? up}; it was read as if Y were up (not converted)`
+export function fbxAxisConversion(settings: Map<string, FbxSetting>): { matrix: Matrix4; warning?: string } {
+  const axis = (name: string, dflt: number) => { const v = num(settings.get(name)); return v === 0 || v === 1 || v === 2 ? v : dflt; };
+  const sign = (name: string) => ((num(settings.get(name)) ?? 1) < 0 ? -1 : 1);
+  const up = axis('UpAxis', 1), front = axis('FrontAxis', 2), coord = axis('CoordAxis', 0);
+  if (new Set([up, front, coord]).size !== 3) {
+    return { matrix: new Matrix4(), warning: `the file's axes (UpAxis ${up}, FrontAxis ${front}, CoordAxis ${coord}) are not three distinct axes; read as Y up` };
+  }
+  const row = (a: number, s: number) => [0, 1, 2].map((k) => (k === a ? s : 0));
+  const [x, y, z] = [row(coord, sign('CoordAxisSign')), row(up, sign('UpAxisSign')), row(front, sign('FrontAxisSign'))];
+  const matrix = new Matrix4().set(x[0], x[1], x[2], 0, y[0], y[1], y[2], 0, z[0], z[1], z[2], 0, 0, 0, 0, 1);
+  const warning = matrix.determinant() < 0
+    ? 'the file declares a left-handed axis system; it was mirrored into the library\'s right-handed one (rotations may be unreliable)'
     : undefined;
   return { matrix, warning };
 }

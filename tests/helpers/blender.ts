@@ -25,6 +25,8 @@ export interface BlenderExportOptions {
   mixamoNames?: boolean;
   /** Add a few vertices skinned to the armature (the file gets a skin, clusters and a bind pose). */
   withMesh?: boolean;
+  /** FBX only: write the file Z-up (Blender's axes: UpAxis 2) instead of Y-up. */
+  zUp?: boolean;
   /**
    * BVH unit -> Blender unit (metres), Blender's BVH import `global_scale` (default 1: one BVH unit becomes
    * one metre, which Blender's FBX export writes as 100 cm: FBX UnitScaleFactor 100, values in BVH units).
@@ -32,13 +34,21 @@ export interface BlenderExportOptions {
   scale?: number;
 }
 
-const BLENDER = process.env.BLENDER ?? 'blender';
+/** The Blender executable: `$BLENDER`, else `blender` on the PATH. */
+const blenderBin = () => process.env.BLENDER ?? 'blender';
 const INSTALL_HINT = 'install it with `apt-get install -y blender python3-numpy` (Debian; .ci/run does this)';
+const working = new Set<string>();
 
-/** @throws Error with the install line when Blender cannot be run. */
-export function requireBlender(): void {
-  const r = spawnSync(BLENDER, ['--version'], { encoding: 'utf8', timeout: 60_000 });
-  if (r.error || r.status !== 0) throw new Error(`blender (${BLENDER}) is missing or does not run: ${INSTALL_HINT}`);
+/**
+ * Checks once per process that Blender runs (also when every fixture is cached, so a machine without
+ * Blender fails the tests that need it rather than passing on a warm cache).
+ * @throws Error with the install line when Blender cannot be run
+ */
+export function requireBlender(bin = blenderBin()): void {
+  if (working.has(bin)) return;
+  const r = spawnSync(bin, ['--version'], { encoding: 'utf8', timeout: 60_000 });
+  if (r.error || r.status !== 0) throw new Error(`blender (${bin}) is missing or does not run: ${INSTALL_HINT}`);
+  working.add(bin);
 }
 
 /**
@@ -50,17 +60,17 @@ export function requireBlender(): void {
 export function blenderExport(bvhPath: string, options: BlenderExportOptions): string {
   const opts = {
     format: options.format, frames: options.frames ?? 0, mixamo_names: !!options.mixamoNames,
-    with_mesh: !!options.withMesh, scale: options.scale ?? 1,
+    with_mesh: !!options.withMesh, scale: options.scale ?? 1, ...(options.zUp ? { z_up: true } : {}),
   };
   const key = createHash('sha256').update(readFileSync(bvhPath)).update(JSON.stringify(opts))
     .update(readFileSync(BLENDER_SCRIPT)).digest('hex').slice(0, 20);
   const out = join(EXPORTER_CACHE, `${key}.${opts.format}`);
-  if (existsSync(out)) return out;
   requireBlender();
+  if (existsSync(out)) return out;
   mkdirSync(EXPORTER_CACHE, { recursive: true });
   const tmp = `${out}.${process.pid}.tmp.${opts.format}`;
   try {
-    execFileSync(BLENDER, ['-b', '--factory-startup', '--python-exit-code', '1', '--python', BLENDER_SCRIPT, '--',
+    execFileSync(blenderBin(), ['-b', '--factory-startup', '--python-exit-code', '1', '--python', BLENDER_SCRIPT, '--',
       JSON.stringify({ ...opts, bvh: resolve(bvhPath), out: tmp })], { encoding: 'utf8', stdio: 'pipe', timeout: 300_000 });
   } catch (e) {
     const err = e as { stdout?: string; stderr?: string; message: string };

@@ -10,7 +10,7 @@
  * curve when the motion's translations move it. Keys: one per frame at f / fps seconds (FBX ticks).
  */
 import type { Motion } from '../../src/types.js';
-import { qconj, qfromEulerDeg, qmul, qtoEulerDeg, type Quat } from '../../src/math/quat.js';
+import { qconj, qfromEulerDeg, qmul, qrot, qtoEulerDeg, type Quat } from '../../src/math/quat.js';
 
 /** FBX ticks per second. */
 export const FBX_KTIME = 46186158000;
@@ -34,6 +34,11 @@ export interface AnimatedFbxOptions {
   nanKey?: boolean;
   /** Name prefix of every joint (e.g. 'mixamorig:'). */
   prefix?: string;
+  /**
+   * 'Z': write the file Z-up (UpAxis 2, FrontAxis 1 sign -1, as 3ds Max does): the root's keys and rest
+   * carry R = +90 degrees about X, so the file's world is R times the motion's (default 'Y').
+   */
+  upAxis?: 'Y' | 'Z';
 }
 
 const fmt = (v: number) => (Number.isNaN(v) ? 'nan' : String(+v.toFixed(6)));
@@ -61,13 +66,15 @@ export function makeAnimatedFbx(motion: Motion, options: AnimatedFbxOptions = {}
   const J = names.length, F = Math.min(motion.frameCount, options.frames ?? motion.frameCount);
   const u = options.unitScaleFactor ?? 1, prefix = options.prefix ?? '';
   const stacks = options.stacks ?? ['Take 001'];
+  const zUp = options.upAxis === 'Z';
+  const up: Quat = zUp ? [Math.SQRT1_2, Math.SQRT1_2, 0, 0] : [1, 0, 0, 0]; // Y-up world -> the file's
   const timeMode = motion.fps === 30 ? 6 : motion.fps === 24 ? 11 : 14;
   const L: string[] = [
     '; FBX 7.4.0 project file', '; written by tdcn-retarget tests (tests/helpers/fbx-anim.ts)',
     'FBXHeaderExtension:  {', '\tFBXHeaderVersion: 1003', '\tFBXVersion: 7400', '\tCreator: "tdcn-retarget tests"', '}',
     'GlobalSettings:  {', '\tVersion: 1000', '\tProperties70:  {',
-    '\t\tP: "UpAxis", "int", "Integer", "",1', '\t\tP: "UpAxisSign", "int", "Integer", "",1',
-    '\t\tP: "FrontAxis", "int", "Integer", "",2', '\t\tP: "FrontAxisSign", "int", "Integer", "",1',
+    `\t\tP: "UpAxis", "int", "Integer", "",${zUp ? 2 : 1}`, '\t\tP: "UpAxisSign", "int", "Integer", "",1',
+    `\t\tP: "FrontAxis", "int", "Integer", "",${zUp ? 1 : 2}`, `\t\tP: "FrontAxisSign", "int", "Integer", "",${zUp ? -1 : 1}`,
     '\t\tP: "CoordAxis", "int", "Integer", "",0', '\t\tP: "CoordAxisSign", "int", "Integer", "",1',
     `\t\tP: "UnitScaleFactor", "double", "Number", "",${u}`,
     `\t\tP: "TimeMode", "enum", "", "",${timeMode}`, `\t\tP: "CustomFrameRate", "double", "Number", "",${timeMode === 14 ? motion.fps : -1}`,
@@ -78,9 +85,9 @@ export function makeAnimatedFbx(motion: Motion, options: AnimatedFbxOptions = {}
   const order = names.map((n) => options.rotationOrder?.[n] ?? 0);
   const pre = names.map((n) => (options.preRotation?.[n] ? deg3(options.preRotation[n]) : [1, 0, 0, 0] as Quat));
   const post = names.map((n) => (options.postRotation?.[n] ? deg3(options.postRotation[n]) : [1, 0, 0, 0] as Quat));
-  const keyEuler = (j: number, q: Quat) => quatToFbxEuler(order[j], qmul(qmul(qconj(pre[j]), q), post[j]));
+  const keyEuler = (j: number, q: Quat) => quatToFbxEuler(order[j], qmul(qmul(qconj(pre[j]), j === 0 ? qmul(up, q) : q), post[j]));
   const translation = (f: number, j: number): number[] => {
-    if (j === 0) return [0, 1, 2].map((k) => motion.rootPositions[f * 3 + k] / u);
+    if (j === 0) return qrot(up, [0, 1, 2].map((k) => motion.rootPositions[f * 3 + k]) as [number, number, number]).map((v) => v / u);
     const src = motion.translations ?? offsets, base = motion.translations ? (f * J + j) * 3 : j * 3;
     return [0, 1, 2].map((k) => src[base + k] / u);
   };
