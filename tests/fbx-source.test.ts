@@ -15,6 +15,7 @@ import { blenderExport } from './helpers/blender.js';
 import { dataFile } from './helpers/data.js';
 import { makeHumanoidFbx } from './helpers/fbx.js';
 import { makeAnimatedFbx } from './helpers/fbx-anim.js';
+import { fbx74To75 } from './helpers/fbx-binary.js';
 
 const enc = (s: string) => new TextEncoder().encode(s);
 const read = (bytes: Uint8Array, fileName = 'clip.fbx', clip?: string | number) => readFbxMotion(bytes, { fileName, clip }) as MotionRead;
@@ -68,6 +69,20 @@ describe('Blender FBX exports of registry clips', () => {
       expect(r.warnings).toEqual([]);
     }, 120_000);
   }
+});
+
+describe('binary FBX 7.5 (64-bit record heads)', () => {
+  it('reads the same motion as the 7.4 file it was re-encoded from; a truncated 7.5 file is one line', () => {
+    const b74 = new Uint8Array(readFileSync(blenderExport(dataFile('test.bvh'), { format: 'fbx', frames: 240, scale: 0.01, mixamoNames: true, withMesh: true })));
+    const b75 = fbx74To75(b74);
+    expect(new DataView(b75.buffer).getUint32(23, true)).toBe(7500);
+    const r74 = read(b74), r75 = read(b75);
+    expect(r75.motion.skeleton).toEqual(r74.motion.skeleton);
+    expect(r75.motion.rotations).toEqual(r74.motion.rotations);
+    expect(r75.motion.rootPositions).toEqual(r74.motion.rootPositions);
+    expect(r75.unitsChoice).toEqual(r74.unitsChoice);
+    expect(() => read(b75.subarray(0, b75.length - 5000), 'cut75.fbx')).toThrow(/^cut75\.fbx: is truncated/);
+  });
 });
 
 /** A 7-joint test motion: sinusoidal rotations on every joint, a moving root, `frames` at `fps`. */
