@@ -142,6 +142,10 @@ describe('animated ASCII FBX (written from a motion)', () => {
     expect(worstRotationError(r.motion, src)).toBeLessThan(1e-4);
     expect(r.motion.translations).toBeDefined();
     expect(r.warnings).toEqual([]);
+    // the user's units override the file's: read as cm, every length is 2.54 times smaller
+    const asCm = readFbxMotion(enc(makeAnimatedFbx(src, { ...rig, unitScaleFactor: 2.54 })), { fileName: 'inches.fbx', units: 'cm' }) as MotionRead;
+    expect(asCm.unitsChoice).toMatchObject({ units: 'cm', scale: 1, detected: false, reason: 'given (cm, 1 cm per file unit)' });
+    expect(worstPositionError(asCm.motion, src, 1 / 2.54).worst).toBeLessThan(1e-3);
   });
 
   it('a Z-up file (UpAxis 2, FrontAxis -Y) reads as the same Y-up motion', () => {
@@ -150,6 +154,20 @@ describe('animated ASCII FBX (written from a motion)', () => {
     expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
     expect(worstRotationError(r.motion, src)).toBeLessThan(1e-4);
     expect(r.warnings).toEqual([]);
+  });
+
+  it('rest pose: from the BindPose node where the file has one, else the node pose (Lcl values)', () => {
+    const src = testMotion(20, 30);
+    const nodePose = { LeftUpLeg: [0, 0, -40] as [number, number, number], Spine: [25, 0, 0] as [number, number, number] };
+    const bound = read(enc(makeAnimatedFbx(src, { ...rig, nodePose, bindPose: true })));
+    expect(Array.from(bound.motion.skeleton.offsets.subarray(3))).toEqual(Array.from(src.skeleton.offsets.subarray(3)).map((v) => expect.closeTo(v, 3)));
+    expect(worstRotationError(bound.motion, src)).toBeLessThan(1e-4);
+    expect(worstPositionError(bound.motion, src).worst).toBeLessThan(1e-3);
+    const unbound = read(enc(makeAnimatedFbx(src, { ...rig, nodePose })));
+    const leftLeg = 5; // child of LeftUpLeg: its rest offset turns with the node pose
+    expect(Math.abs(unbound.motion.skeleton.offsets[leftLeg * 3] - src.skeleton.offsets[leftLeg * 3])).toBeGreaterThan(10);
+    expect(worstPositionError(unbound.motion, src).worst).toBeLessThan(1e-3);
+    expect(unbound.motion.translations).toBeUndefined();
   });
 
   it('sets no translations when only rotations and the root move; TimeMode 24 fps and CustomFrameRate', () => {

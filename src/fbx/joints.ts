@@ -107,6 +107,10 @@ export function pickJoints(root: Group, axes: Matrix4, fileName: string): FbxJoi
     restWorld.set((m ?? o.matrixWorld).elements, j * 16);
     return m !== undefined;
   });
+  // Step 4: tracks find their node by the loader's sanitised name, so two joints sharing one animate as one.
+  const seen = new Set<string>(), twice = new Set<string>();
+  for (const o of objects) (seen.has(o.name) ? twice : seen).add(o.name);
+  if (twice.size) warnings.push(`joints share the names ${[...twice].slice(0, 5).join(', ')}; each name's animation drives only the first of them`);
   return { objects, names: objects.map(nameOf), parents: Int32Array.from(parentList), restWorld, fromBind, warnings };
 }
 

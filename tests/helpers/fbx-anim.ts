@@ -39,6 +39,13 @@ export interface AnimatedFbxOptions {
    * carry R = +90 degrees about X, so the file's world is R times the motion's (default 'Y').
    */
   upAxis?: 'Y' | 'Z';
+  /**
+   * Per joint name: the node pose's rotation (FBX XYZ degrees, the static Lcl Rotation) when it is not the
+   * rest; the keys are unchanged, so only a joint's pose without animation (and the rest read from it) moves.
+   */
+  nodePose?: Record<string, [number, number, number]>;
+  /** Write a BindPose Pose node holding the rest (world-aligned joints at the offsets' chain from frame 0's root). */
+  bindPose?: boolean;
 }
 
 const fmt = (v: number) => (Number.isNaN(v) ? 'nan' : String(+v.toFixed(6)));
@@ -93,7 +100,7 @@ export function makeAnimatedFbx(motion: Motion, options: AnimatedFbxOptions = {}
   };
   names.forEach((n, j) => {
     const p70 = [`\t\t\tP: "Lcl Translation", "Lcl Translation", "", "A",${translation(0, j).map(fmt).join(',')}`,
-      `\t\t\tP: "Lcl Rotation", "Lcl Rotation", "", "A",${keyEuler(j, [1, 0, 0, 0]).map(fmt).join(',')}`];
+      `\t\t\tP: "Lcl Rotation", "Lcl Rotation", "", "A",${keyEuler(j, options.nodePose?.[n] ? deg3(options.nodePose[n]) : [1, 0, 0, 0]).map(fmt).join(',')}`];
     if (options.preRotation?.[n]) p70.push(`\t\t\tP: "PreRotation", "Vector3D", "Vector", "",${options.preRotation[n].join(',')}`);
     if (options.postRotation?.[n]) p70.push(`\t\t\tP: "PostRotation", "Vector3D", "Vector", "",${options.postRotation[n].join(',')}`);
     if (order[j]) p70.push(`\t\t\tP: "RotationOrder", "enum", "", "",${order[j]}`);
@@ -101,7 +108,18 @@ export function makeAnimatedFbx(motion: Motion, options: AnimatedFbxOptions = {}
     L.push(`\tModel: ${1000 + j}, "Model::${prefix}${n}", "LimbNode" {`, '\t\tVersion: 232', '\t\tProperties70:  {', ...p70, '\t\t}', '\t\tShading: Y', '\t\tCulling: "CullingOff"', '\t}');
     C.push(`\tC: "OO",${1000 + j},${parents[j] >= 0 ? 1000 + parents[j] : 0}`);
   });
-  // Step 2: the curves (one key per frame), the same for every stack.
+  // Step 2: the bind pose (world matrices, column-major, file units).
+  if (options.bindPose) {
+    const world: number[][] = [];
+    names.forEach((_, j) => {
+      const t = j === 0 ? translation(0, 0) : [0, 1, 2].map((k) => world[parents[j]][k] + offsets[j * 3 + k] / u);
+      world.push(t);
+    });
+    L.push('\tPose: 900, "Pose::BIND_POSES", "BindPose" {', '\t\tType: "BindPose"', '\t\tVersion: 100', `\t\tNbPoseNodes: ${J}`);
+    world.forEach((t, j) => L.push('\t\tPoseNode:  {', `\t\t\tNode: ${1000 + j}`, arr('Matrix', [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, t[0], t[1], t[2], 1], '\t\t\t'), '\t\t}'));
+    L.push('\t}');
+  }
+  // Step 3: the curves (one key per frame), the same for every stack.
   const times = Array.from({ length: F }, (_, f) => Math.round((f * FBX_KTIME) / motion.fps));
   const moves = (j: number) => j === 0 || (!!motion.translations && Array.from({ length: F }, (_, f) => translation(f, j))
     .some((t) => t.some((v, k) => Math.abs(v - offsets[j * 3 + k] / u) > 1e-9)));
