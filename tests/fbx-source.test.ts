@@ -16,6 +16,8 @@ import { dataFile } from './helpers/data.js';
 import { makeHumanoidFbx } from './helpers/fbx.js';
 import { makeAnimatedFbx } from './helpers/fbx-anim.js';
 import { fbx74To75 } from './helpers/fbx-binary.js';
+import { mutate } from './helpers/mutations.js';
+import { rng } from './helpers/random.js';
 
 const enc = (s: string) => new TextEncoder().encode(s);
 const read = (bytes: Uint8Array, fileName = 'clip.fbx', clip?: string | number) => readFbxMotion(bytes, { fileName, clip }) as MotionRead;
@@ -240,6 +242,11 @@ describe('bad input: one FbxError line each', () => {
     expectLine(enc(makeAnimatedFbx(testMotion(10, 30), { nanKey: true })), /has a non-numeric key \(NaN or infinite\) in animation curve \d+ \(KeyValueFloat key 5\)$/);
   });
 
+  it('a key of 1e20 degrees (three would subdivide that step until memory runs out)', () => {
+    const text = makeAnimatedFbx(testMotion(10, 30), { nanKey: true }).replace(',nan,', ',1e20,');
+    expectLine(enc(text), /has animation curve \d+ with key values jumping by up to 1\.00e\+20 between neighbours \(key 5\); not a motion$/);
+  });
+
   it('not FBX: a BVH, random bytes, an empty file, FBX 6', () => {
     expectLine(enc(readFileSync(dataFile('test.bvh'), 'utf8').slice(0, 5000)), /is not an FBX file/);
     expectLine(Uint8Array.from({ length: 1000 }, (_, i) => (i * 7919) % 251), /is not an FBX file/);
@@ -252,4 +259,31 @@ describe('bad input: one FbxError line each', () => {
     new DataView(b.buffer).setUint32(27, 12, true); // first record's end offset points inside its own head
     expectLine(b, /is damaged/);
   });
+
+  it('seeded fuzz: mutated binary and ASCII files read or fail with one FbxError line, never crash or hang', () => {
+    const outcome = (bytes: Uint8Array) => {
+      try { read(bytes, 'fuzz.fbx'); return 'read'; } catch (e) {
+        expect(e).toBeInstanceOf(FbxError);
+        expect((e as Error).message).toMatch(/^fuzz\.fbx: [^\n]+$/);
+        return 'error';
+      }
+    };
+    const warn = console.warn;
+    console.warn = () => {}; // FBXLoader's own warnings about damaged data
+    try {
+      const r = rng(5);
+      const bin = new Uint8Array(readFileSync(blenderExport(dataFile('test.bvh'), { format: 'fbx', frames: 60, scale: 0.01, withMesh: true })));
+      const seen = new Set<string>();
+      for (let i = 0; i < 50; i++) {
+        const b = bin.slice();
+        for (let k = 0, n = 1 + Math.floor(r() * 4); k < n; k++) b[Math.floor(r() * b.length)] = Math.floor(r() * 256);
+        seen.add(outcome(b));
+      }
+      const text = makeAnimatedFbx(testMotion(20, 30), { preRotation: { Spine: [10, 20, 30] } });
+      for (let i = 0; i < 100; i++) seen.add(outcome(enc(mutate(text, r).text)));
+      expect([...seen].sort()).toEqual(['error', 'read']);
+    } finally {
+      console.warn = warn;
+    }
+  }, 120_000);
 });

@@ -90,6 +90,12 @@ export class Cursor {
   text(n: number): string { this.need(n); const s = new TextDecoder('latin1').decode(this.bytes.subarray(this.at, this.at + n)); this.at += n; return s; }
 }
 
+/** A record name fit for a one-line message: control and non-ASCII bytes as '?', at most 40 characters. */
+function printable(name: string): string {
+  const clean = name.replace(/[^\x20-\x7e]/g, '?');
+  return clean.length > 40 ? `${clean.slice(0, 40)}...` : clean;
+}
+
 /** One node record's head: where it ends, its property count and bytes, its name. */
 export interface RecordHead { end: number; propCount: number; propBytes: number; name: string; start: number }
 
@@ -106,7 +112,7 @@ export function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
   const propBytes = wide ? c.u64() : c.u32();
   const nameLen = c.u8();
   if (end === 0 && propCount === 0 && propBytes === 0 && nameLen === 0) return null; // null record
-  const name = c.text(nameLen);
+  const name = printable(c.text(nameLen));
   if (end <= c.at || end > c.bytes.length) {
     throw new FbxError(c.fileName, end > c.bytes.length
       ? `is truncated (record "${name}" at byte ${start} ends at byte ${end}, the file has ${c.bytes.length})`
@@ -133,7 +139,7 @@ function readProperties(c: Cursor, head: RecordHead, at?: number[]): FbxSetting[
       case 'f': case 'd': case 'l': case 'i': case 'b': {
         c.u32(); c.u32(); const n = c.u32(); c.need(n); c.at += n; out.push(NaN); break;
       }
-      default: throw new FbxError(c.fileName, `is damaged (unknown property type ${JSON.stringify(type)} in record "${head.name}" at byte ${head.start})`);
+      default: throw new FbxError(c.fileName, `is damaged (unknown property type ${printable(JSON.stringify(type))} in record "${head.name}" at byte ${head.start})`);
     }
   }
   if (c.at !== stop) throw new FbxError(c.fileName, `is damaged (record "${head.name}" at byte ${head.start}: properties do not fill their ${head.propBytes} bytes)`);

@@ -34,7 +34,7 @@ export const readFbxMotion: MotionReader = (bytes: Uint8Array, options: ReadOpti
     if (e instanceof FbxError) throw e;
     // anything else is a file this reader (or three) did not foresee: still one line naming the file
     const msg = (e instanceof Error ? e.message : String(e)).split('\n')[0];
-    throw new FbxError(options.fileName, `could not be read: ${msg}`);
+    throw new FbxError(options.fileName, `could not be read: ${msg}`, e);
   }
 };
 

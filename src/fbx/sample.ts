@@ -13,6 +13,7 @@
  *   translations_j(t) = Q_parent^-1 (P_j - P_parent), so FK gives the file's world positions in every frame.
  */
 import { Matrix4, PropertyBinding, type Interpolant, Quaternion, Vector3, type AnimationClip, type Object3D } from 'three';
+import { MAX_BVH_FRAMES } from '../bvh/parse.js';
 import type { Motion } from '../types.js';
 import { FbxError } from './error.js';
 import type { FbxJoints } from './joints.js';
@@ -22,7 +23,8 @@ export interface FrameGrid { start: number; frameCount: number; fps: number }
 
 /**
  * Frames covering the clip's keys.
- * @throws {FbxError} zero-length clip, non-finite keys, more frames than `maxFrames`
+ * @param maxFrames largest frame count accepted (default: BVH's limit, MAX_BVH_FRAMES)
+ * @throws {FbxError} zero-length clip, non-finite keys, more frames than the limit
  */
 export function frameGrid(clip: AnimationClip, fps: number, fileName: string, maxFrames?: number): FrameGrid {
   let t0 = Infinity, t1 = -Infinity;
@@ -37,7 +39,10 @@ export function frameGrid(clip: AnimationClip, fps: number, fileName: string, ma
   }
   if (!(t1 > t0)) throw new FbxError(fileName, `animation "${clip.name}" has zero length (${clip.tracks.length ? 'all keys at one time' : 'no keys'})`);
   const frameCount = Math.round((t1 - t0) * fps) + 1;
-  if (maxFrames !== undefined && frameCount > maxFrames) throw new FbxError(fileName, `animation "${clip.name}" has ${frameCount} frames, more than the limit of ${maxFrames}`);
+  const limit = maxFrames ?? MAX_BVH_FRAMES;
+  if (!(frameCount <= limit)) {
+    throw new FbxError(fileName, `animation "${clip.name}" spans ${frameCount} frames (${(t1 - t0).toFixed(3)} s at ${+fps.toFixed(3)} fps), above the limit of ${limit} frames per clip${maxFrames === undefined ? ' (the library takes a larger maxFrames)' : ''}`);
+  }
   return { start: t0, frameCount, fps };
 }
 

@@ -51,8 +51,9 @@ export function loadFbxScene(bytes: Uint8Array, header: FbxHeader, axes: Matrix4
     root.add(scene);
     return { root, axes, clips: scene.animations };
   } catch (e) {
-    const msg = (e instanceof Error ? e.message : String(e)).split('\n')[0];
-    throw new FbxError(fileName, `could not be read by three's FBXLoader: ${msg}`);
+    const msg = (e instanceof Error ? e.message : String(e)).split('\n')[0].replace(/^THREE\.FBXLoader:\s*/, '')
+      .replace(/[^\x20-\x7e]/g, '?').slice(0, 200);
+    throw new FbxError(fileName, `could not be read by three's FBXLoader: ${msg}`, e);
   } finally {
     if (lentWindow) delete g.window;
   }
