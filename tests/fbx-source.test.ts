@@ -185,6 +185,16 @@ describe('animated ASCII FBX (written from a motion)', () => {
     }
   });
 
+  it('a file without TimeMode: the frame rate of its keys, with a warning', () => {
+    const src = testMotion(25, 50);
+    const text = makeAnimatedFbx(src).replace(/\n\t\tP: "TimeMode"[^\n]*/, '').replace(/\n\t\tP: "CustomFrameRate"[^\n]*/, '');
+    const r = read(enc(text));
+    expect(r.motion.fps).toBe(50);
+    expect(r.motion.frameCount).toBe(25);
+    expect(r.warnings).toEqual(['the file declares no frame rate (GlobalSettings TimeMode); sampled at 50 fps, the spacing of its keys']);
+    expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
+  });
+
   it('keeps Mixamo names as in the file; the mapping normalises every prefix', () => {
     for (const prefix of ['mixamorig:', 'mixamorig1:', 'mixamorig']) {
       const r = read(enc(makeAnimatedFbx(testMotion(10, 30), { prefix })));

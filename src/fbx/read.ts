@@ -2,10 +2,10 @@
  * The FBX motion reader (binary FBX 7.x and ASCII FBX): the skeleton and one animation stack, in the
  * library's conventions (cm, Y up; see src/types.ts and the contract in src/source/reader.ts).
  *
- * Steps: (1) check the file and read GlobalSettings ourselves (header.ts), (2) parse it with three's
- * FBXLoader (scene.ts) and check the raw curve keys (keys.ts), (3) pick the skeleton and its rest pose (joints.ts), (4) choose the clip, frame rate
- * and units, (5) sample the clip at the file's frame rate and turn world poses into local rotations
- * (sample.ts).
+ * Steps: (1) check the file and read GlobalSettings ourselves (header.ts), (2) check the raw curve keys
+ * (keys.ts), (3) parse it with three's FBXLoader under the file's axis conversion (scene.ts, settings.ts),
+ * (4) pick the skeleton and its rest pose (joints.ts), (5) choose the clip, frame rate and units, (6) sample
+ * the clip at the file's frame rate and turn world poses into local rotations (sample.ts).
  */
 import type { MotionRead, MotionReader, ReadOptions } from '../source/reader.js';
 import { FbxError } from './error.js';
@@ -69,11 +69,17 @@ function chooseClip(clips: AnimationClip[], want: string | number | undefined, f
   return i;
 }
 
-/** Frame rate from the smallest spacing of the keys (files whose GlobalSettings give no TimeMode); 30 if none. */
+/**
+ * Frame rate from the keys' spacing, for files whose GlobalSettings give no TimeMode: the median step between
+ * neighbouring keys (the loader adds keys inside rotation steps of 180 degrees or more; the median ignores
+ * them), rounded to 0.001 fps; 30 when no track has two keys.
+ */
 function keySpacingFps(clip: AnimationClip, warnings: string[]): number {
-  let dt = Infinity;
-  for (const t of clip.tracks) for (let i = 1; i < t.times.length; i++) dt = Math.min(dt, t.times[i] - t.times[i - 1]);
-  const fps = Number.isFinite(dt) && dt > 0 ? Math.round(1 / dt * 1000) / 1000 : 30;
-  warnings.push(`the file declares no frame rate (GlobalSettings TimeMode); sampled at ${fps} fps${Number.isFinite(dt) ? ' from the spacing of its keys' : ''}`);
+  const steps: number[] = [];
+  for (const t of clip.tracks) for (let i = 1; i < t.times.length; i++) if (t.times[i] > t.times[i - 1]) steps.push(t.times[i] - t.times[i - 1]);
+  steps.sort((a, b) => a - b);
+  const dt = steps.length ? steps[steps.length >> 1] : NaN;
+  const fps = dt > 0 ? Math.round(1000 / dt) / 1000 : 30;
+  warnings.push(`the file declares no frame rate (GlobalSettings TimeMode); sampled at ${fps} fps${dt > 0 ? ', the spacing of its keys' : ''}`);
   return fps;
 }
