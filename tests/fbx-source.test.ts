@@ -8,6 +8,7 @@ import { FbxError, readFbxMotion } from '../src/fbx/index.js';
 import { importBvh } from '../src/io.js';
 import { motionPositions } from '../src/math/fk.js';
 import { qfromAxisAngle, qmul, type Quat } from '../src/math/quat.js';
+import { canonicalise } from '../src/skeleton/canonicalise.js';
 import { normaliseJointName } from '../src/skeleton/mapping.js';
 import type { MotionRead } from '../src/source/reader.js';
 import type { Motion } from '../src/types.js';
@@ -69,6 +70,10 @@ describe('Blender FBX exports of registry clips', () => {
       expect(worst).toBeLessThan(0.1);
       expect(r.clips.length).toBe(1);
       expect(r.warnings).toEqual([]);
+      // what importMotion does next: the FBX rig maps like the BVH's and its canonical clip moves the same
+      const fromFbx = canonicalise(r.motion, { name: fbxPath }), fromBvh = src;
+      expect(Object.values(fromFbx.rig.report.mapping).map((n) => n && n.slice(prefix.length))).toEqual(Object.values(fromBvh.rig.report.mapping));
+      expect(worstPositionError(fromFbx.clip, fromBvh.clip, k).worst).toBeLessThan(0.1);
     }, 120_000);
   }
 });
