@@ -47,9 +47,10 @@ describe('Blender FBX exports of registry clips', () => {
     { bvh: 'test.bvh', frames: 240, scale: 0.01, mixamoNames: true, withMesh: true }, // skin, clusters, bind pose
     { bvh: '01_01.bvh', frames: 360, scale: 1, mixamoNames: true, withMesh: false }, // CMU units, 120 fps
     { bvh: 'test.bvh', frames: 100, scale: 0.01, mixamoNames: false, withMesh: false, zUp: true }, // UpAxis 2, armature the only root
-  ];
+    { bvh: 'test.bvh', frames: 120, scale: 0.01, mixamoNames: true, withMesh: 2 }, // every bone linked by two skins
+  ] as { bvh: string; frames: number; scale: number; mixamoNames: boolean; withMesh: boolean | number; zUp?: boolean }[];
   for (const c of cases) {
-    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? ', skinned mesh' : ''}${c.zUp ? ', Z up' : ''}: world positions within 0.1 cm of the BVH's`, () => {
+    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? `, ${c.withMesh === 2 ? 'two skinned meshes' : 'skinned mesh'}` : ''}${c.zUp ? ', Z up' : ''}: world positions within 0.1 cm of the BVH's`, () => {
       const bvhPath = dataFile(c.bvh);
       const fbxPath = blenderExport(bvhPath, { format: 'fbx', frames: c.frames, scale: c.scale, mixamoNames: c.mixamoNames, withMesh: c.withMesh, zUp: c.zUp });
       const r = read(new Uint8Array(readFileSync(fbxPath)), fbxPath);

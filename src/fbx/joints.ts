@@ -2,7 +2,8 @@
  * The skeleton inside FBXLoader's scene graph and its rest pose.
  *
  * Joints: the bones (LimbNode and Root models, and every model a skin cluster links, which the loader makes
- * `Bone`s), plus Null models that sit between bones; in a file without bones, the trees of Null models. When the bones form several trees, the largest is the
+ * `Bone`s; the loader's second copy of a bone two skins link is the same joint), plus Null models that sit
+ * between bones; in a file without bones, the trees of Null models. When the bones form several trees, the largest is the
  * skeleton (a warning names the others). Order: depth-first from the root, so parents come before children.
  *
  * Rest pose (world matrices in the library's axes, file units): a bone a skin cluster links rests at its
@@ -27,7 +28,13 @@ export interface FbxJoints {
   warnings: string[];
 }
 
-const isBone = (o: Object3D) => (o as Bone).isBone === true;
+const idOf = (o: Object3D | null) => (o as { ID?: number } | null)?.ID;
+/**
+ * A bone two skins link is made twice by the loader: the second copy is a child of the first with the same
+ * model ID (and no transform of its own). Such a copy is the same joint as its parent.
+ */
+const isCopy = (o: Object3D) => idOf(o) !== undefined && idOf(o.parent) === idOf(o);
+const isBone = (o: Object3D) => (o as Bone).isBone === true && !isCopy(o);
 const isMesh = (o: Object3D) => (o as { isMesh?: boolean }).isMesh === true;
 
 /** Joint candidates: bones, and Nulls with a bone above and a bone below. */
@@ -98,7 +105,8 @@ export function pickJoints(root: Group, axes: Matrix4, fileName: string): FbxJoi
     const sk = (o as SkinnedMesh).isSkinnedMesh ? (o as SkinnedMesh).skeleton : undefined;
     if (!sk) return;
     sk.bones.forEach((b, i) => {
-      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, axes.clone().multiply(sk.boneInverses[i].clone().invert()));
+      const joint = b && isCopy(b) ? b.parent! : b;
+      if (joint && sk.boneInverses[i] && !bind.has(joint)) bind.set(joint, axes.clone().multiply(sk.boneInverses[i].clone().invert()));
     });
   });
   const restWorld = new Float64Array(objects.length * 16);

@@ -23,8 +23,11 @@ export interface BlenderExportOptions {
   frames?: number;
   /** Rename every bone to `mixamorig:<name>` (a Mixamo-like file). */
   mixamoNames?: boolean;
-  /** Add a few vertices skinned to the armature (the file gets a skin, clusters and a bind pose). */
-  withMesh?: boolean;
+  /**
+   * Add a few vertices skinned to the armature (the file gets a skin, clusters and a bind pose); a number
+   * adds that many such meshes (2: every bone is linked by two skins' clusters, as in characters with eyes).
+   */
+  withMesh?: boolean | number;
   /** FBX only: write the file Z-up (Blender's axes: UpAxis 2) instead of Y-up. */
   zUp?: boolean;
   /**
@@ -60,7 +63,7 @@ export function requireBlender(bin = blenderBin()): void {
 export function blenderExport(bvhPath: string, options: BlenderExportOptions): string {
   const opts = {
     format: options.format, frames: options.frames ?? 0, mixamo_names: !!options.mixamoNames,
-    with_mesh: !!options.withMesh, scale: options.scale ?? 1, ...(options.zUp ? { z_up: true } : {}),
+    with_mesh: Number(options.withMesh ?? 0), scale: options.scale ?? 1, ...(options.zUp ? { z_up: true } : {}),
   };
   const key = createHash('sha256').update(readFileSync(bvhPath)).update(JSON.stringify(opts))
     .update(readFileSync(BLENDER_SCRIPT)).digest('hex').slice(0, 20);
