@@ -191,6 +191,14 @@ describe('animated ASCII FBX (written from a motion)', () => {
     }
   });
 
+  it('warns about pivots, which three\'s FBXLoader ignores while animating', () => {
+    const text = makeAnimatedFbx(testMotion(10, 30)).replace('"Model::LeftLeg", "LimbNode" {\n\t\tVersion: 232\n\t\tProperties70:  {',
+      '"Model::LeftLeg", "LimbNode" {\n\t\tVersion: 232\n\t\tProperties70:  {\n\t\t\tP: "RotationPivot", "Vector3D", "Vector", "",1,2,3');
+    expect(text).toContain('RotationPivot');
+    expect(read(enc(text)).warnings).toEqual([
+      "joints LeftLeg have rotation/scaling pivots or offsets, or a non-default InheritType, which three's FBXLoader ignores while animating; positions below them may be off"]);
+  });
+
   it('a file without TimeMode: the frame rate of its keys, with a warning', () => {
     const src = testMotion(25, 50);
     const text = makeAnimatedFbx(src).replace(/\n\t\tP: "TimeMode"[^\n]*/, '').replace(/\n\t\tP: "CustomFrameRate"[^\n]*/, '');

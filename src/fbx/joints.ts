@@ -115,11 +115,27 @@ export function pickJoints(root: Group, axes: Matrix4, fileName: string): FbxJoi
     restWorld.set((m ?? o.matrixWorld).elements, j * 16);
     return m !== undefined;
   });
-  // Step 4: tracks find their node by the loader's sanitised name, so two joints sharing one animate as one.
+  // Step 4: what the loader's animation leaves out (it applies these to the node pose only).
+  const pivoted = objects.filter(hasPivots).map(nameOf);
+  if (pivoted.length) {
+    warnings.push(`joints ${pivoted.slice(0, 5).join(', ')}${pivoted.length > 5 ? ', ...' : ''} have rotation/scaling pivots or offsets, or a non-default InheritType, which three's FBXLoader ignores while animating; positions below them may be off`);
+  }
+  // Step 5: tracks find their node by the loader's sanitised name, so two joints sharing one animate as one.
   const seen = new Set<string>(), twice = new Set<string>();
   for (const o of objects) (seen.has(o.name) ? twice : seen).add(o.name);
   if (twice.size) warnings.push(`joints share the names ${[...twice].slice(0, 5).join(', ')}; each name's animation drives only the first of them`);
   return { objects, names: objects.map(nameOf), parents: Int32Array.from(parentList), restWorld, fromBind, warnings };
+}
+
+/** Whether the loader's transform data of a joint holds a pivot or offset other than zero, or an InheritType other than 1 (RSrs). */
+function hasPivots(o: Object3D): boolean {
+  const t = o.userData?.transformData as Record<string, unknown> | undefined;
+  if (!t) return false;
+  if (t.inheritType !== undefined && t.inheritType !== 1) return true;
+  return ['rotationOffset', 'rotationPivot', 'scalingOffset', 'scalingPivot'].some((k) => {
+    const v = t[k];
+    return Array.isArray(v) && v.some((x) => Math.abs(Number(x)) > 1e-9);
+  });
 }
 
 /** The model's name as in the file (the loader keeps it in userData.originalName). */
