@@ -199,6 +199,14 @@ describe('animated ASCII FBX (written from a motion)', () => {
       "joints LeftLeg have rotation/scaling pivots or offsets, or a non-default InheritType, which three's FBXLoader ignores while animating; positions below them may be off"]);
   });
 
+  it('a skeleton of Null models (no LimbNode) is read, with a warning', () => {
+    const src = testMotion(15, 30);
+    const r = read(enc(makeAnimatedFbx(src, rig).replace(/"LimbNode"/g, '"Null"')));
+    expect(r.motion.skeleton.names).toEqual(src.skeleton.names);
+    expect(r.warnings).toEqual(['the file has no LimbNode bones; its Null models were read as the skeleton']);
+    expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
+  });
+
   it('a file without TimeMode: the frame rate of its keys, with a warning', () => {
     const src = testMotion(25, 50);
     const text = makeAnimatedFbx(src).replace(/\n\t\tP: "TimeMode"[^\n]*/, '').replace(/\n\t\tP: "CustomFrameRate"[^\n]*/, '');
