@@ -22,6 +22,26 @@ export interface FbxHeader {
   settings: Map<string, FbxSetting>;
   /** Names of the top-level sections present (FBXHeaderExtension, GlobalSettings, Objects, Connections, ...). */
   sections: string[];
+  /** Binary only: byte offset of each GlobalSettings value (its type byte), for {@link withSetting}. */
+  settingAt: Map<string, number>;
+}
+
+/**
+ * A copy of the file with one integer GlobalSettings value replaced (the bytes themselves when it already
+ * has that value or lacks the setting). Binary: the 'I' value in place; ASCII: the number of its `P:` line.
+ */
+export function withIntSetting(bytes: Uint8Array, header: FbxHeader, name: string, value: number): Uint8Array {
+  if (header.settings.get(name) === value || !header.settings.has(name)) return bytes;
+  if (header.binary) {
+    const at = header.settingAt.get(name);
+    if (at === undefined || bytes[at] !== 0x49) return bytes; // 'I'
+    const copy = bytes.slice();
+    new DataView(copy.buffer, copy.byteOffset, copy.byteLength).setInt32(at + 1, value, true);
+    return copy;
+  }
+  const text = new TextDecoder('utf-8').decode(bytes);
+  const line = new RegExp(`(P:\\s*"${name}"\\s*,\\s*"[^"]*"\\s*,\\s*"[^"]*"\\s*,\\s*"[^"]*"\\s*,\\s*)[-+0-9]+`);
+  return new TextEncoder().encode(text.replace(line, `$1${value}`));
 }
 
 const MAGIC = 'Kaydara FBX Binary  \0';
@@ -54,7 +74,8 @@ export function readFbxHeader(bytes: Uint8Array, fileName: string): FbxHeader {
 
 // ---- binary ---------------------------------------------------------------------------------------------
 
-class Cursor {
+/** Reads little-endian values from the bytes, throwing a truncation FbxError past the end. */
+export class Cursor {
   readonly view: DataView;
   constructor(readonly bytes: Uint8Array, public at: number, readonly fileName: string) {
     this.view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
@@ -69,17 +90,29 @@ class Cursor {
   text(n: number): string { this.need(n); const s = new TextDecoder('latin1').decode(this.bytes.subarray(this.at, this.at + n)); this.at += n; return s; }
 }
 
-/** One node record's head: where it ends, its property count and bytes, its name. */
-interface RecordHead { end: number; propCount: number; propBytes: number; name: string; start: number }
+/** A record name fit for a one-line message: control and non-ASCII bytes as '?', at most 40 characters. */
+function printable(name: string): string {
+  const clean = name.replace(/[^\x20-\x7e]/g, '?');
+  return clean.length > 40 ? `${clean.slice(0, 40)}...` : clean;
+}
 
-function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
+/** One node record's head: where it ends, its property count and bytes, its name. */
+export interface RecordHead { end: number; propCount: number; propBytes: number; name: string; start: number }
+
+/** A cursor just past the binary header (byte 27), for walking the top-level records. */
+export function binaryCursor(bytes: Uint8Array, fileName: string): Cursor {
+  return new Cursor(bytes, 27, fileName);
+}
+
+/** The head of the node record at the cursor (null for a null record); checks its end offset. */
+export function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
   const start = c.at;
   const end = wide ? c.u64() : c.u32();
   const propCount = wide ? c.u64() : c.u32();
   const propBytes = wide ? c.u64() : c.u32();
   const nameLen = c.u8();
   if (end === 0 && propCount === 0 && propBytes === 0 && nameLen === 0) return null; // null record
-  const name = c.text(nameLen);
+  const name = printable(c.text(nameLen));
   if (end <= c.at || end > c.bytes.length) {
     throw new FbxError(c.fileName, end > c.bytes.length
       ? `is truncated (record "${name}" at byte ${start} ends at byte ${end}, the file has ${c.bytes.length})`
@@ -89,10 +122,11 @@ function readRecordHead(c: Cursor, wide: boolean): RecordHead | null {
 }
 
 /** Scalar and string properties of a record (arrays and raw data are skipped and read as NaN). */
-function readProperties(c: Cursor, head: RecordHead): FbxSetting[] {
+function readProperties(c: Cursor, head: RecordHead, at?: number[]): FbxSetting[] {
   const out: FbxSetting[] = [];
   const stop = c.at + head.propBytes;
   for (let i = 0; i < head.propCount; i++) {
+    at?.push(c.at);
     const type = String.fromCharCode(c.u8());
     switch (type) {
       case 'Y': c.need(2); out.push(c.view.getInt16(c.at, true)); c.at += 2; break;
@@ -105,7 +139,7 @@ function readProperties(c: Cursor, head: RecordHead): FbxSetting[] {
       case 'f': case 'd': case 'l': case 'i': case 'b': {
         c.u32(); c.u32(); const n = c.u32(); c.need(n); c.at += n; out.push(NaN); break;
       }
-      default: throw new FbxError(c.fileName, `is damaged (unknown property type ${JSON.stringify(type)} in record "${head.name}" at byte ${head.start})`);
+      default: throw new FbxError(c.fileName, `is damaged (unknown property type ${printable(JSON.stringify(type))} in record "${head.name}" at byte ${head.start})`);
     }
   }
   if (c.at !== stop) throw new FbxError(c.fileName, `is damaged (record "${head.name}" at byte ${head.start}: properties do not fill their ${head.propBytes} bytes)`);
@@ -113,7 +147,7 @@ function readProperties(c: Cursor, head: RecordHead): FbxSetting[] {
 }
 
 /** The `P` records under GlobalSettings/Properties70: name -> value (the 5th property). */
-function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, into: Map<string, FbxSetting>): void {
+function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, into: Map<string, FbxSetting>, valueAt: Map<string, number>): void {
   c.at += settingsHead.propBytes;
   while (c.at < settingsHead.end) {
     const child = readRecordHead(c, wide);
@@ -123,8 +157,9 @@ function readBinarySettings(c: Cursor, settingsHead: RecordHead, wide: boolean, 
     while (c.at < child.end) {
       const p = readRecordHead(c, wide);
       if (!p) break;
-      const props = readProperties(c, p);
-      if (p.name === 'P' && typeof props[0] === 'string' && props.length >= 5) into.set(props[0], props[4]);
+      const at: number[] = [];
+      const props = readProperties(c, p, at);
+      if (p.name === 'P' && typeof props[0] === 'string' && props.length >= 5) { into.set(props[0], props[4]); valueAt.set(props[0], at[4]); }
       c.at = p.end;
     }
     c.at = child.end;
@@ -136,18 +171,19 @@ function readBinaryHeader(bytes: Uint8Array, fileName: string): FbxHeader {
   const version = c.u32();
   const wide = version >= 7500;
   const settings = new Map<string, FbxSetting>();
+  const settingAt = new Map<string, number>();
   const sections: string[] = [];
   for (;;) {
     const head = readRecordHead(c, wide);
     if (!head) break;
     sections.push(head.name);
-    if (head.name === 'GlobalSettings') readBinarySettings(c, head, wide, settings);
+    if (head.name === 'GlobalSettings') readBinarySettings(c, head, wide, settings, settingAt);
     c.at = head.end;
   }
   if (!sections.includes('Objects') || !sections.includes('Connections')) {
     throw new FbxError(fileName, `is truncated or incomplete (binary FBX without ${sections.includes('Objects') ? 'Connections' : 'Objects'})`);
   }
-  return { binary: true, version, settings, sections };
+  return { binary: true, version, settings, sections, settingAt };
 }
 
 // ---- ASCII ----------------------------------------------------------------------------------------------
@@ -192,5 +228,5 @@ function readAsciiHeader(bytes: Uint8Array, fileName: string): FbxHeader {
     }
   }
   if (!sections.includes('Objects')) throw new FbxError(fileName, 'is incomplete (ASCII FBX without an Objects section)');
-  return { binary: false, version, settings, sections };
+  return { binary: false, version, settings, sections, settingAt: new Map() };
 }
