@@ -47,7 +47,7 @@ export const READABLE_FORMATS = 'BVH, FBX (binary or ASCII), glTF/GLB with anima
 async function fbxReader(fileName: string): Promise<MotionReader> {
   try {
     // A variable specifier keeps bundlers and the type checker from pulling three.js into the core.
-    const entry = '../fbx/read.js';
+    const entry = '../fbx/index.js';
     const mod = (await import(/* @vite-ignore */ entry)) as { readFbxMotion: MotionReader };
     return mod.readFbxMotion;
   } catch (e) {
