@@ -43,6 +43,7 @@ import {
   type PairContext,
 } from './core.js';
 import { markdownTables } from './markdown.js';
+import { loadAsfAmc } from '../../src/cli/asf.js';
 import { resultsJson } from './results-json.js';
 import { loadThreeSource, threeRetarget, type ThreeSource } from './three-retarget.js';
 
@@ -128,8 +129,8 @@ export interface EvaluateReport {
 interface Source { file: string; imp: MotionSource; text: string | null }
 interface Target extends TargetInfo { rig: CanonicalRig }
 
-/** The motion files `--sources` reads (every format importMotion reads; a .glb without animation is left out by its reader). */
-export const MOTION_FILE = /\.(bvh|fbx|glb|gltf|vrma)$/i;
+/** The motion files `--sources` reads (every format the library reads; an .amc takes the one .asf in its folder). */
+export const MOTION_FILE = /\.(bvh|fbx|glb|gltf|vrma|amc)$/i;
 
 /** Every *.bvh under a folder (sorted), or the file itself. */
 export function listBvh(path: string): string[] {
@@ -194,7 +195,9 @@ async function loadSources(dir: string, maxFrames: number | undefined, skipped: 
     const file = label(dir, path);
     try {
       const bytes = new Uint8Array(readFileSync(path));
-      let imp = await importMotion(bytes, { fileName: file });
+      let imp = /\.amc$/i.test(path)
+        ? await loadAsfAmc(path, bytes, {}, (p) => new Uint8Array(readFileSync(p)), () => {}).then((m) => ({ ...m, fileName: file }))
+        : await importMotion(bytes, { fileName: file });
       let text: string | null = null;
       if (imp.bvh) {
         const cut = maxFrames !== undefined && imp.bvh.frameCount > maxFrames;
