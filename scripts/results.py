@@ -1,4 +1,4 @@
-"""Write docs/RESULTS.md: the paper's protocol (DESIGN.md "Evaluation protocol") on the training data's splits,
+"""Write docs/RESULTS.md: the paper's protocol (docs/ARCHITECTURE.md, "Evaluation protocol") on the training data's splits,
 for the default model and the height-loss ablation (A3), laid out like the paper's Table 4.
 
     .venv/bin/python scripts/results.py --default public/models/default \
@@ -176,7 +176,7 @@ def markdown(default: dict, ablation: dict | None, dinfo: dict, ainfo: dict | No
     L += ["## MSE_h in the layout of the paper's Table 4", "",
           "MSE_h (cm) of the world joint positions against the copy reference, divided by the target's height, "
           "first-frame root aligned; short = 120-frame windows, long = the whole clip (docs/ARCHITECTURE.md). Here the "
-          "reference is the copy retarget itself (DESIGN.md: for rigs in one shared rest pose it is what Mixamo's "
+          "reference is the copy retarget itself (docs/ARCHITECTURE.md: for rigs in one shared rest pose it is what Mixamo's "
           "ground truth is), so copy is 0 by definition and the network rows measure how far the network moves away "
           "from the classical answer, not an error against an independent ground truth.", ""]
     head = "| method | " + " | ".join(f"{lab} short | {lab} long" for _, lab in SCENARIOS) + " | all short | all long |"

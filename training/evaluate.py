@@ -1,4 +1,4 @@
-"""`python -m training evaluate`: the evaluation protocol of DESIGN.md on the validation split, for the network
+"""`python -m training evaluate`: the evaluation protocol of docs/ARCHITECTURE.md on the validation split, for the network
 and for the copy baseline side by side (definitions in training/metrics.py).
 
 Network: ``--checkpoint PATH`` (torch, training/model.py ``load_generator``) or ``--model DIR`` (an exported

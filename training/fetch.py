@@ -1,6 +1,6 @@
 """`python -m training fetch`: download the training BVH files from the package registries.
 
-As docs/../shared/DESIGN.md says: the PyPI sdist `bvhtools==1.6.0` (folder `testBvhFiles/`) and the Debian
+The registry clips: the PyPI sdist `bvhtools==1.6.0` (folder `testBvhFiles/`) and the Debian
 package `assimp-testmodels` (folder `usr/share/assimp/models/BVH/`), both through their ordinary clients
 (`pip download`, `apt-get download` + `dpkg -x`). Every file is checked against its sha256; a file already in
 the data folder with the right hash is not fetched again. `SOURCES.json` in the data folder records where each

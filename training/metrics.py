@@ -1,4 +1,4 @@
-"""The evaluation protocol of DESIGN.md, numpy float64 (the same definitions as src/metrics in TypeScript;
+"""The evaluation protocol (docs/ARCHITECTURE.md), numpy float64 (the same definitions as src/metrics in TypeScript;
 tests/fixtures/shared_vectors.json pins the numbers both suites must reproduce).
 
 All functions take canonical clips: rotations ``(F, 22, 4)`` (local, root global), root ``(F, 3)`` cm, offsets

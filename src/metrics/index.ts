@@ -1,5 +1,5 @@
 /**
- * Evaluation metrics of DESIGN.md's protocol, defined once in docs/ARCHITECTURE.md ("Metric definitions");
+ * Evaluation metrics of the project's protocol (docs/ARCHITECTURE.md, "Evaluation protocol"), defined once in docs/ARCHITECTURE.md ("Metric definitions");
  * training/metrics.py computes the same numbers. Positions are `[F, J, 3]` world positions in cm.
  */
 import {

@@ -4,7 +4,7 @@
  * Providers are tried in preference order (default `['webgpu', 'wasm']`). WebGPU is tried only when
  * `navigator.gpu` exists and yields an adapter; when it is unavailable or session creation fails, the next
  * provider is tried. Because onnxruntime-web's WebGPU Conv kernels have known miscomputations on some
- * graphs (docs: DESIGN.md, "The model bundle"), a WebGPU session is by default checked against a WASM
+ * graphs (docs/ARCHITECTURE.md, "Browsers the page is tested in"), a WebGPU session is by default checked against a WASM
  * session on a small deterministic probe window and discarded in favour of WASM when they disagree.
  *
  * onnxruntime-web is imported lazily (the first session), so importing the library stays light. Under Node

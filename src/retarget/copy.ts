@@ -1,5 +1,5 @@
 /**
- * The classical reference retarget ("copy", docs/ARCHITECTURE.md and DESIGN.md "Evaluation protocol"):
+ * The classical reference retarget ("copy", docs/ARCHITECTURE.md, "Evaluation protocol"):
  * canonical local rotations copied from source to target, root position scaled by the ratio of the target's
  * to the source's hip height (horizontal motion about the first frame's root, vertical from the floor y = 0).
  */

@@ -20,7 +20,7 @@ export const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
  */
 export const chromiumMissing = process.env.TDCN_SKIP_BROWSER === '1';
 
-/** Flags every launch gets (DESIGN.md, "Browser facts measured on this machine"). */
+/** Flags every launch gets (docs/ARCHITECTURE.md, "Browsers the page is tested in"). */
 export const BASE_FLAGS = [
   '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync', '--disable-quic',
 ];

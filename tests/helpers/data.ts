@@ -11,7 +11,7 @@ import { rng } from './random.js';
 /** `<repo>/.cache/data`. */
 export const DATA_DIR = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..', '.cache', 'data');
 
-/** The real BVH files (see shared/DESIGN.md "Data for training", plus assimp's Boxing_Toes.bvh). */
+/** The real BVH files (training/README.md, "Data and splits", plus assimp's Boxing_Toes.bvh). */
 export const REAL_BVH_FILES = [
   'test.bvh', // LAFAN1, 22 joints, 30 fps, cm
   'test2.bvh', // LAFAN1

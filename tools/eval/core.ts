@@ -1,5 +1,5 @@
 /**
- * The evaluation protocol of DESIGN.md ("Evaluation protocol") on canonical clips, without three.js or I/O:
+ * The evaluation protocol (docs/ARCHITECTURE.md, "Evaluation protocol") on canonical clips, without three.js or I/O:
  * what `npm run evaluate` (tools/eval/evaluate.ts) computes for every (clip, target, method).
  *
  * Every method's output is compared as world positions `[F, 22, 3]` in cm of the canonical joints:
@@ -325,9 +325,9 @@ export function summariseBy(rows: ClipRow[], key: 'target' | 'file', methods: re
 export function definitions(): Record<string, string | number> {
   return {
     positions: 'world positions of the 22 canonical joints in cm (canonical FK; equal to the file rig\'s own joints where mapped)',
-    reference: 'copy: canonical local rotations copied, root scaled by the hip-height ratio (DESIGN.md)',
+    reference: 'copy: canonical local rotations copied, root scaled by the hip-height ratio (docs/ARCHITECTURE.md)',
     mse_h: `mean over frames and joints of |p - p_copy|^2 / H(target), cm, first-frame root aligned; short = ${SHORT_WINDOW}-frame windows each aligned at its first frame (tail >= ${SHORT_MIN_TAIL} frames kept), long = whole clip`,
-    mse_h_pose: 'the same with every frame\'s root moved onto the reference\'s root (the pose alone, root drift left out); not a DESIGN.md metric, a diagnostic',
+    mse_h_pose: 'the same with every frame\'s root moved onto the reference\'s root (the pose alone, root drift left out); not a protocol metric, a diagnostic',
     foot_skate: `mean horizontal speed (cm/s) of the output's foot and toe joints over the source's contact frames; contact: speed / H_src < ${CONTACT_SPEED} per s and height above the joint's ${FLOOR_PERCENTILE * 100}th-percentile floor < ${CONTACT_HEIGHT} H_src`,
     uniform_scale_err: `target = source skeleton x s, s in ${UNIFORM_SCALES.join(', ')}; RMS world error / H(target) against the exact answer (same rotations, root x s)`,
     cycle_err: 'A -> B -> A with the same method; RMS world error / H(A)',

@@ -1,5 +1,5 @@
 /**
- * `npm run evaluate`: is the motion right? The evaluation protocol of DESIGN.md on any folder of BVH files.
+ * `npm run evaluate`: is the motion right? The evaluation protocol (docs/ARCHITECTURE.md) on any folder of motion files.
  *
  *   npm run evaluate -- --sources DIR [--targets presets,sources,DIR,FILE.bvh,PRESET] [--model default|cmu|DIR]
  *                       [--methods tdcn,copy,tdcn-clean,copy-clean,three,three-aligned] [--out report.json]
@@ -11,7 +11,7 @@
  * any rig the library maps, any length) and every target (the presets,
  * the skeletons of the other clips in DIR, the BVH files of a target folder), each method retargets the clip:
  * - `tdcn`: the network (public/models/default, or --model DIR), onnxruntime-web WASM under Node;
- * - `copy`: the classical reference of DESIGN.md (canonical rotations copied, root x hip-height ratio);
+ * - `copy`: the classical reference (docs/ARCHITECTURE.md) (canonical rotations copied, root x hip-height ratio);
  * - `three`: three.js SkeletonUtils.retargetClip with names mapped and the hip scaled by the hip-height ratio;
  * - `three-aligned`: the same plus `localOffsets` for the rest-pose difference (tools/eval/three-retarget.ts);
  * - `tdcn-clean`, `copy-clean`: those outputs after the library's contact-aware foot clean-up (cleanFeet,
