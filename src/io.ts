@@ -3,8 +3,9 @@
  */
 import type { BvhFile } from './bvh/types.js';
 import {
-  BvhError, bvhToMotion, decodeBvhBytes, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE, writeBvh,
+  BvhError, bvhToMotion, decodeBvhBytes, detectUnits, motionToBvh, parseBvh, positionChannelsRelative, UNIT_SCALE,
 } from './bvh/index.js';
+import { writeFiniteBvh } from './bvh/write.js';
 import type { CanonicalRig, Motion, MotionSource, Units, UnitsChoice } from './types.js';
 import type { MotionRead, ReadOptions } from './source/reader.js';
 import { checkSize, sourceFromRead } from './source/finish.js';
@@ -169,7 +170,9 @@ export function exportBvh(clip: Motion, rig: CanonicalRig, template?: BvhFile, s
   const s = scale ?? rig.source?.scale;
   if (!bvh || s === undefined) throw new Error(`exportBvh: rig '${rig.name}' has no BVH template; pass one`);
   const out = motionToBvh(canonicalToMotion(clip, rig), bvh, s);
-  const bad = firstNonFinite(out);
-  if (bad) throw bad;
-  return writeBvh(out);
+  // One pass: the writer stops at the first non-finite number; only then is the file scanned again, for the
+  // joint and frame to name (the same error the separate scan before writing gave).
+  const text = writeFiniteBvh(out);
+  if (text === null || !Number.isFinite(out.frameTime) || !(out.frameTime > 0)) throw firstNonFinite(out)!;
+  return text;
 }

@@ -1,7 +1,13 @@
 /**
  * BVH writer in the standard layout (the one Biovision, Blender and MotionBuilder write).
+ *
+ * The hierarchy (a few hundred short lines) is built as strings; the motion block (frames x channels numbers,
+ * about 10^6 for a minute of a CMU rig) goes digit by digit into one byte buffer ({@link writeFixed}) and is
+ * decoded to a string once: making and joining a string per number was most of the export's time. The text is
+ * character for character what the string-per-number writer gave (tests/bvh-write-identical.test.ts).
  */
 import type { BvhFile } from './types.js';
+import { fixedText, MAX_FIXED_BYTES, writeFixed } from './format.js';
 
 /** Options of {@link writeBvh}. */
 export interface WriteBvhOptions {
@@ -9,47 +15,17 @@ export interface WriteBvhOptions {
   decimals?: number;
 }
 
-const POW10 = [1, 10, 100, 1e3, 1e4, 1e5, 1e6];
-const ZEROS = ['', '0', '00', '000', '0000', '00000', '000000'];
-
-/**
- * Fixed-point text of `x` with `d` decimals, never "-0.000000" (a negative zero carries no information and
- * looks like noise). For |x| < 1e9 and d <= 6 (every motion value) it formats a rounded integer, about twice
- * as fast as `toFixed`, which dominated export time; it can differ from `toFixed` only in the last digit of an
- * exact decimal tie, well below the written precision.
- */
-function fixed(x: number, d: number): string {
-  const a = Math.abs(x);
-  if (d <= 6 && a < 1e9) {
-    const n = Math.round(a * POW10[d]);
-    if (n === 0) return d > 0 ? '0.' + ZEROS[d] : '0';
-    const ip = Math.floor(n / POW10[d]);
-    let s = String(ip);
-    if (d > 0) {
-      const fp = String(n - ip * POW10[d]);
-      s += '.' + ZEROS[d - fp.length] + fp;
-    }
-    return x < 0 ? '-' + s : s;
-  }
-  const s = x.toFixed(d);
-  if (s.charCodeAt(0) === 45 && /^-0\.?0*$/.test(s)) return s.slice(1);
-  return s;
+/** The clamped `decimals` option. */
+function decimalsOf(options: WriteBvhOptions): number {
+  return Math.max(0, Math.min(15, Math.floor(options.decimals ?? 6)));
 }
 
 /**
- * Write a BVH file: `HIERARCHY`, `ROOT`/`JOINT` blocks indented with tabs, `OFFSET`, `CHANNELS`, `End Site`
- * blocks, then `MOTION`, `Frames:`, `Frame Time:` and one line per frame, LF line ends.
- *
- * Values and OFFSETs use `decimals` digits; the frame time is written with the shortest text that reads back
- * as the same double (a fixed 6 digits would turn 120 fps `.0083333` into 120.005 fps).
- *
- * @param file the file to write (joints in file order, parents before children)
- * @param options `decimals` (default 6)
- * @returns the text of the file
+ * The hierarchy and motion header lines (`HIERARCHY` ... `Frame Time: t`, LF-joined, no final LF) and the
+ * value columns in written order.
  * @throws Error when `channelCount` does not match the joints' channels
  */
-export function writeBvh(file: BvhFile, options: WriteBvhOptions = {}): string {
-  const d = Math.max(0, Math.min(15, Math.floor(options.decimals ?? 6)));
+function writeHeader(file: BvhFile, d: number): { text: string; columns: Int32Array } {
   const J = file.joints.length;
   const children: number[][] = Array.from({ length: J }, () => []);
   for (let j = 0; j < J; j++) {
@@ -57,7 +33,7 @@ export function writeBvh(file: BvhFile, options: WriteBvhOptions = {}): string {
     if (p >= 0) children[p].push(j);
   }
   const out: string[] = ['HIERARCHY'];
-  const vec = (v: ArrayLike<number>) => `${fixed(v[0], d)} ${fixed(v[1], d)} ${fixed(v[2], d)}`;
+  const vec = (v: ArrayLike<number>) => `${fixedText(v[0], d)} ${fixedText(v[1], d)} ${fixedText(v[2], d)}`;
 
   // Iterative depth-first walk; a joint's channels must be written before its children (value order).
   type Item = { j: number; depth: number; close: boolean };
@@ -87,16 +63,81 @@ export function writeBvh(file: BvhFile, options: WriteBvhOptions = {}): string {
     for (let c = children[j].length - 1; c >= 0; c--) stack.push({ j: children[j][c], depth: depth + 1, close: false });
   }
   out.push('MOTION', `Frames: ${file.frameCount}`, `Frame Time: ${String(file.frameTime)}`);
-  const C = file.channelCount, v = file.values;
-  if (columns.length !== C) {
-    throw new Error(`BvhFile.channelCount is ${C} but its joints list ${columns.length} channels`);
+  if (columns.length !== file.channelCount) {
+    throw new Error(`BvhFile.channelCount is ${file.channelCount} but its joints list ${columns.length} channels`);
   }
-  const row: string[] = new Array(C);
-  for (let f = 0; f < file.frameCount; f++) {
+  return { text: out.join('\n'), columns: Int32Array.from(columns) };
+}
+
+/** Whether every OFFSET and End Site of the file is finite. */
+function offsetsFinite(file: BvhFile): boolean {
+  for (const j of file.joints) {
+    if (!j.offset.every(Number.isFinite) || !j.endSites.every((e) => e.every(Number.isFinite))) return false;
+  }
+  return true;
+}
+
+/**
+ * The frame lines as ASCII bytes: per frame the values in `columns` order, space-separated, then LF.
+ * Returns null at the first non-finite value when `finiteOnly` (the check costs one subtraction per value).
+ */
+function writeFrames(file: BvhFile, columns: Int32Array, d: number, finiteOnly: boolean): Uint8Array | null {
+  const F = file.frameCount, C = columns.length, v = file.values;
+  // Room for a typical value ("-123.456789 " is 12 bytes); each frame first makes sure its worst case fits.
+  const rowMax = C * (MAX_FIXED_BYTES + 1) + 1;
+  let buf = new Uint8Array(Math.max(rowMax, F * (C * 12 + 1)));
+  let pos = 0;
+  for (let f = 0; f < F; f++) {
+    if (pos + rowMax > buf.length) {
+      const grown = new Uint8Array(Math.max(buf.length * 2, pos + rowMax));
+      grown.set(buf.subarray(0, pos));
+      buf = grown;
+    }
     const b = f * C;
-    for (let c = 0; c < C; c++) row[c] = fixed(v[b + columns[c]], d);
-    out.push(row.join(' '));
+    for (let c = 0; c < C; c++) {
+      const x = v[b + columns[c]];
+      if (finiteOnly && x - x !== 0) return null; // NaN or +-Infinity
+      if (c > 0) buf[pos++] = 32;
+      pos = writeFixed(buf, pos, x, d);
+    }
+    buf[pos++] = 10;
   }
-  out.push('');
-  return out.join('\n');
+  return buf.subarray(0, pos);
+}
+
+// Only ASCII goes through it (digits, '.', '-', ' ', LF; toFixed's "e+", "NaN", "Infinity"), so UTF-8 decoding
+// is a plain copy, and the fastest decode there is in Node and browsers.
+const ASCII = new TextDecoder();
+
+function write(file: BvhFile, d: number, finiteOnly: boolean): string | null {
+  const { text, columns } = writeHeader(file, d);
+  if (finiteOnly && !offsetsFinite(file)) return null;
+  const frames = writeFrames(file, columns, d, finiteOnly);
+  if (frames === null) return null;
+  return text + '\n' + ASCII.decode(frames);
+}
+
+/**
+ * Write a BVH file: `HIERARCHY`, `ROOT`/`JOINT` blocks indented with tabs, `OFFSET`, `CHANNELS`, `End Site`
+ * blocks, then `MOTION`, `Frames:`, `Frame Time:` and one line per frame, LF line ends.
+ *
+ * Values and OFFSETs use `decimals` digits (the rule is in src/bvh/format.ts: fixed point, never `-0.000000`);
+ * the frame time is written with the shortest text that reads back as the same double (a fixed 6 digits would
+ * turn 120 fps `.0083333` into 120.005 fps).
+ *
+ * @param file the file to write (joints in file order, parents before children)
+ * @param options `decimals` (default 6)
+ * @returns the text of the file
+ * @throws Error when `channelCount` does not match the joints' channels
+ */
+export function writeBvh(file: BvhFile, options: WriteBvhOptions = {}): string {
+  return write(file, decimalsOf(options), false)!;
+}
+
+/**
+ * {@link writeBvh}, or null when an OFFSET, End Site or motion value is not finite (the finiteness scan of
+ * `exportBvh` fused into the writing pass: it stops at the first such value instead of reading the values twice).
+ */
+export function writeFiniteBvh(file: BvhFile, options: WriteBvhOptions = {}): string | null {
+  return write(file, decimalsOf(options), true);
 }

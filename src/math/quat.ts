@@ -5,6 +5,7 @@
  * (v' = q v q*). Batched functions take `[N, 4]` arrays (and `[N, 3]` vectors) and an optional output array;
  * single-element helpers take an offset into the array so no temporary objects are made in hot loops.
  */
+import { hypot2, hypot4 } from './hypot.js';
 
 /** A 3-vector (x, y, z), e.g. a position in cm. */
 export type Vec3 = [number, number, number];
@@ -95,7 +96,7 @@ export function qfromUnitVectors(a: Vec3, b: Vec3): Quat {
 /** Normalise every quaternion of a `[N, 4]` array in place (zero quaternions become identity). */
 export function qnormalizeAll(q: Float32Array): Float32Array {
   for (let i = 0; i < q.length; i += 4) {
-    const n = Math.hypot(q[i], q[i + 1], q[i + 2], q[i + 3]);
+    const n = hypot4(q[i], q[i + 1], q[i + 2], q[i + 3]); // = Math.hypot, inlinable (src/math/hypot.ts)
     if (n > 0) {
       q[i] /= n; q[i + 1] /= n; q[i + 2] /= n; q[i + 3] /= n;
     } else {
@@ -181,7 +182,7 @@ const EULER_SCRATCH = new Float64Array(9);
  */
 export function qtoEulerDegAt(out: OutArray, o: number, q: InArray, iq: number, i: number, j: number, k: number): void {
   let w = q[iq], x = q[iq + 1], y = q[iq + 2], z = q[iq + 3];
-  const n = Math.hypot(w, x, y, z);
+  const n = hypot4(w, x, y, z); // = Math.hypot, inlinable (src/math/hypot.ts)
   if (n > 0) { w /= n; x /= n; y /= n; z /= n; } else { w = 1; x = 0; y = 0; z = 0; }
   const m = EULER_SCRATCH; // row-major rotation matrix; module scratch so hot loops allocate nothing
   m[0] = 1 - 2 * (y * y + z * z); m[1] = 2 * (x * y - w * z); m[2] = 2 * (x * z + w * y);
@@ -193,7 +194,7 @@ export function qtoEulerDegAt(out: OutArray, o: number, q: InArray, iq: number, 
   // cos(b) from the same row rather than sqrt(1 - sb^2): atan2 keeps b accurate near +-90 degrees, and the
   // general branch stays valid (and exact in the rotation it reconstructs) until cos(b) is truly negligible.
   // An asin + |sb| < 0.9999999 threshold left rotation errors of ~2e-4 just short of gimbal lock.
-  const cb = Math.hypot(m[i * 3 + i], m[i * 3 + j]);
+  const cb = hypot2(m[i * 3 + i], m[i * 3 + j]);
   const b = Math.atan2(sb, cb);
   let a: number, c: number;
   if (cb > 1e-9) {

@@ -271,21 +271,27 @@ export function motionToCanonical(motion: Motion, rig: CanonicalRig): Motion {
   const G = new Float64Array(J * 4); // canonical globals of one frame
   const inv = new Float64Array(4);
   const hips = rig.fileJoint[0];
+  const fileJoint = rig.fileJoint, restAlign = rig.restAlign, globals = fk.globals, positions = fk.positions;
+  // Element copies instead of set(subarray(...)): a subarray is an object, and this runs F x 22 times.
   for (let f = 0; f < F; f++) {
     for (let c = 0; c < J; c++) {
-      const fj = rig.fileJoint[c];
-      if (fj >= 0) qmulAt(G, c * 4, fk.globals, (f * nJ + fj) * 4, rig.restAlign, c * 4);
-      else G.set(G.subarray(CANONICAL_PARENTS[c] * 4, CANONICAL_PARENTS[c] * 4 + 4), c * 4);
+      const fj = fileJoint[c], g = c * 4;
+      if (fj >= 0) qmulAt(G, g, globals, (f * nJ + fj) * 4, restAlign, g);
+      else {
+        const pg = CANONICAL_PARENTS[c] * 4;
+        G[g] = G[pg]; G[g + 1] = G[pg + 1]; G[g + 2] = G[pg + 2]; G[g + 3] = G[pg + 3];
+      }
       const o = (f * J + c) * 4;
       if (c === 0) {
-        rotations.set(G.subarray(0, 4), o);
+        rotations[o] = G[0]; rotations[o + 1] = G[1]; rotations[o + 2] = G[2]; rotations[o + 3] = G[3];
       } else {
         const p = CANONICAL_PARENTS[c] * 4;
         inv[0] = G[p]; inv[1] = -G[p + 1]; inv[2] = -G[p + 2]; inv[3] = -G[p + 3];
-        qmulAt(rotations, o, inv, 0, G, c * 4);
+        qmulAt(rotations, o, inv, 0, G, g);
       }
     }
-    rootPositions.set(fk.positions.subarray((f * nJ + hips) * 3, (f * nJ + hips) * 3 + 3), f * 3);
+    const h = (f * nJ + hips) * 3;
+    rootPositions[f * 3] = positions[h]; rootPositions[f * 3 + 1] = positions[h + 1]; rootPositions[f * 3 + 2] = positions[h + 2];
   }
   // float32 products drift off unit norm by ~1e-6 per joint level; store unit quaternions.
   return { skeleton: rig.skeleton, fps: motion.fps, frameCount: F, rotations: qnormalizeAll(rotations), rootPositions };
@@ -321,21 +327,28 @@ export function canonicalToMotion(clip: Motion, rig: CanonicalRig): Motion {
   const rest = restPositions(fs.parents, fs.offsets);
   const hipsFromRoot: Vec3 = sub(rest, hips, rest, 0);
   const rootPositions = new Float32Array(F * 3);
+  const parents = fs.parents, globals = fk.globals, clipRoot = clip.rootPositions;
+  const h0 = hips === 0 ? 0 : hipsFromRoot[0], h1 = hips === 0 ? 0 : hipsFromRoot[1], h2 = hips === 0 ? 0 : hipsFromRoot[2];
+  // Element copies instead of set([...]) / set(subarray(...)): both make objects, and this runs F x joints times.
   for (let f = 0; f < F; f++) {
     for (let j = 0; j < nJ; j++) {
-      const c = canonOf[j];
-      if (c >= 0) qmulAt(Gf, j * 4, fk.globals, (f * J + c) * 4, invA, c * 4);
-      else if (j === 0) Gf.set([1, 0, 0, 0], 0);
-      else Gf.set(Gf.subarray(fs.parents[j] * 4, fs.parents[j] * 4 + 4), j * 4);
-      const o = (f * nJ + j) * 4;
-      if (j === 0) rotations.set(Gf.subarray(0, 4), o);
+      const c = canonOf[j], g = j * 4;
+      if (c >= 0) qmulAt(Gf, g, globals, (f * J + c) * 4, invA, c * 4);
+      else if (j === 0) { Gf[0] = 1; Gf[1] = 0; Gf[2] = 0; Gf[3] = 0; }
       else {
-        const p = fs.parents[j] * 4;
+        const pg = parents[j] * 4;
+        Gf[g] = Gf[pg]; Gf[g + 1] = Gf[pg + 1]; Gf[g + 2] = Gf[pg + 2]; Gf[g + 3] = Gf[pg + 3];
+      }
+      const o = (f * nJ + j) * 4;
+      if (j === 0) { rotations[o] = Gf[0]; rotations[o + 1] = Gf[1]; rotations[o + 2] = Gf[2]; rotations[o + 3] = Gf[3]; }
+      else {
+        const p = parents[j] * 4;
         inv[0] = Gf[p]; inv[1] = -Gf[p + 1]; inv[2] = -Gf[p + 2]; inv[3] = -Gf[p + 3];
-        qmulAt(rotations, o, inv, 0, Gf, j * 4);
+        qmulAt(rotations, o, inv, 0, Gf, g);
       }
     }
-    for (let k = 0; k < 3; k++) rootPositions[f * 3 + k] = clip.rootPositions[f * 3 + k] - (hips === 0 ? 0 : hipsFromRoot[k]);
+    const r = f * 3;
+    rootPositions[r] = clipRoot[r] - h0; rootPositions[r + 1] = clipRoot[r + 1] - h1; rootPositions[r + 2] = clipRoot[r + 2] - h2;
   }
   // Non-root joints keep their rest offsets (the clip mean of any position channels), so no translations.
   return { skeleton: fs, fps: clip.fps, frameCount: F, rotations: qnormalizeAll(rotations), rootPositions };

@@ -4,6 +4,7 @@
  *
  *   npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512]
  *                    [--out docs/PERFORMANCE.md] [--json bench.json] [--no-native]
+ *   npm run bench -- --stages [--frames 10000] [--runs 7]   (parse, canonicalise, export, GLB: before vs now)
  *
  * Stages, on a generated clip of a 22-joint rig (69 channels, 30 fps; tests/helpers/data.ts generateClip):
  * - parse: parseBvh of the text;
@@ -292,6 +293,8 @@ function python(): string {
 }
 
 async function main(argv: string[]): Promise<number> {
+  // The stages outside the network, today's code against the code before the speed work (tools/bench/stages.ts).
+  if (argv.includes('--stages')) return (await import('./stages.js')).stagesMain(argv.filter((a) => a !== '--stages'));
   const { values } = parseArgs({
     args: argv, strict: true, allowPositionals: false,
     options: {
