@@ -15,8 +15,7 @@
  */
 import type { CanonicalRig, Motion } from '../types.js';
 import { canonicalToMotion } from '../skeleton/canonicalise.js';
-import { qmulAt } from '../math/quat.js';
-import { mat4InvertAffine, mat4Rotation, mat4Scale, mat4TransformPoint } from '../math/mat4.js';
+import { mat4InvertAffine, mat4Rotation, mat4Scale } from '../math/mat4.js';
 import { findResource, GltfError, readGltf, writeGlb, type GltfDocument, type GltfJson } from './container.js';
 import { GLTF_UNIT_CM } from './rig.js';
 
@@ -135,29 +134,43 @@ export function gltfNodeTracks(motion: Motion, rig: CanonicalRig): { times: Floa
   for (let f = 0; f < F; f++) times[f] = f / motion.fps;
   const tracks: GltfNodeTrack[] = [];
   const rootParentRot = mat4Rotation(ch.rootParentWorld);
-  const invParent = new Float64Array(4);
-  const tmp = new Float64Array(4);
-  const q = new Float64Array(4);
+  const rot = file.rotations, restWorld = ch.restWorld;
   for (const j of animated) {
     const p = fs.parents[j];
-    const wp = p >= 0 ? ch.restWorld.subarray(p * 4, p * 4 + 4) : rootParentRot;
-    invParent[0] = wp[0]; invParent[1] = -wp[1]; invParent[2] = -wp[2]; invParent[3] = -wp[3];
+    const wp = p >= 0 ? restWorld.subarray(p * 4, p * 4 + 4) : rootParentRot;
+    // inv(W_parent) and W_j are constant per joint; the products are written out (the same expressions as
+    // qmulAt, so the same numbers) and nothing is allocated per frame.
+    const pw = wp[0], px = -wp[1], py = -wp[2], pz = -wp[3];
+    const rw = restWorld[j * 4], rx = restWorld[j * 4 + 1], ry = restWorld[j * 4 + 2], rz = restWorld[j * 4 + 3];
     const out = new Float32Array(F * 4);
     for (let f = 0; f < F; f++) {
-      qmulAt(tmp, 0, invParent, 0, file.rotations, (f * J + j) * 4);
-      qmulAt(q, 0, tmp, 0, ch.restWorld, j * 4);
+      const i = (f * J + j) * 4;
+      const bw = rot[i], bx = rot[i + 1], by = rot[i + 2], bz = rot[i + 3];
+      // t = inv(W_parent) * L_j
+      const tw = pw * bw - px * bx - py * by - pz * bz;
+      const tx = pw * bx + px * bw + py * bz - pz * by;
+      const ty = pw * by - px * bz + py * bw + pz * bx;
+      const tz = pw * bz + px * by - py * bx + pz * bw;
+      // q = t * W_j
+      const qw = tw * rw - tx * rx - ty * ry - tz * rz;
+      const qx = tw * rx + tx * rw + ty * rz - tz * ry;
+      const qy = tw * ry - tx * rz + ty * rw + tz * rx;
+      const qz = tw * rz + tx * ry - ty * rx + tz * rw;
       // glTF stores (x, y, z, w); keep consecutive keys on one hemisphere so no interpolation goes the long way.
-      const prev = f > 0 ? out.subarray((f - 1) * 4, f * 4) : null;
-      const s = prev && prev[3] * q[0] + prev[0] * q[1] + prev[1] * q[2] + prev[2] * q[3] < 0 ? -1 : 1;
-      out[f * 4] = s * q[1]; out[f * 4 + 1] = s * q[2]; out[f * 4 + 2] = s * q[3]; out[f * 4 + 3] = s * q[0];
+      const o = f * 4;
+      const s = f > 0 && out[o - 1] * qw + out[o - 4] * qx + out[o - 3] * qy + out[o - 2] * qz < 0 ? -1 : 1;
+      out[o] = s * qx; out[o + 1] = s * qy; out[o + 2] = s * qz; out[o + 3] = s * qw;
     }
     tracks.push({ node: ch.nodes[j], path: 'rotation', values: out });
   }
-  const toParent = mat4InvertAffine(ch.rootParentWorld);
-  const root = new Float32Array(F * 3);
+  const m = mat4InvertAffine(ch.rootParentWorld);
+  const root = new Float32Array(F * 3), rp = file.rootPositions;
   for (let f = 0; f < F; f++) {
-    const w = [0, 1, 2].map((k) => file.rootPositions[f * 3 + k] / GLTF_UNIT_CM);
-    root.set(mat4TransformPoint(toParent, w), f * 3);
+    // The root's world position (cm -> scene units) in its parent node's frame (mat4TransformPoint, written out).
+    const x = rp[f * 3] / GLTF_UNIT_CM, y = rp[f * 3 + 1] / GLTF_UNIT_CM, z = rp[f * 3 + 2] / GLTF_UNIT_CM;
+    root[f * 3] = m[0] * x + m[4] * y + m[8] * z + m[12];
+    root[f * 3 + 1] = m[1] * x + m[5] * y + m[9] * z + m[13];
+    root[f * 3 + 2] = m[2] * x + m[6] * y + m[10] * z + m[14];
   }
   tracks.push({ node: ch.nodes[0], path: 'translation', values: root });
   return { times, tracks };

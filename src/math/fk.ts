@@ -36,7 +36,8 @@ export function forwardKinematics(
   if (rootPositions.length < F * 3) throw new Error(`rootPositions has ${rootPositions.length / 3} frames, expected ${F}`);
   const positions = out?.positions ?? new Float32Array(F * J * 3);
   const globals = out?.globals ?? new Float32Array(F * J * 4);
-  const tmp = new Float64Array(3);
+  // qmulAt and qrotAt written out (same expressions, same order, so the same float32 results): the shared
+  // helpers see every array type of the library and their element loads go polymorphic; here they are not.
   for (let f = 0; f < F; f++) {
     const qb = f * J * 4, pb = f * J * 3;
     for (let j = 0; j < J; j++) {
@@ -51,12 +52,23 @@ export function forwardKinematics(
         continue;
       }
       const pq = qb + p * 4, pp = pb + p * 3;
-      qmulAt(globals, gq, globals, pq, rotations, gq);
-      if (translations) qrotAt(tmp, 0, globals, pq, translations, gp);
-      else qrotAt(tmp, 0, globals, pq, offsets, j * 3);
-      positions[gp] = positions[pp] + tmp[0];
-      positions[gp + 1] = positions[pp + 1] + tmp[1];
-      positions[gp + 2] = positions[pp + 2] + tmp[2];
+      // global_j = global_p * local_j
+      const aw = globals[pq], ax = globals[pq + 1], ay = globals[pq + 2], az = globals[pq + 3];
+      const bw = rotations[gq], bx = rotations[gq + 1], by = rotations[gq + 2], bz = rotations[gq + 3];
+      globals[gq] = aw * bw - ax * bx - ay * by - az * bz;
+      globals[gq + 1] = aw * bx + ax * bw + ay * bz - az * by;
+      globals[gq + 2] = aw * by - ax * bz + ay * bw + az * bx;
+      globals[gq + 3] = aw * bz + ax * by - ay * bx + az * bw;
+      // pos_j = pos_p + rotate(global_p, t_j)
+      let vx: number, vy: number, vz: number;
+      if (translations) { vx = translations[gp]; vy = translations[gp + 1]; vz = translations[gp + 2]; }
+      else { vx = offsets[j * 3]; vy = offsets[j * 3 + 1]; vz = offsets[j * 3 + 2]; }
+      const tx = 2 * (ay * vz - az * vy);
+      const ty = 2 * (az * vx - ax * vz);
+      const tz = 2 * (ax * vy - ay * vx);
+      positions[gp] = positions[pp] + (vx + aw * tx + (ay * tz - az * ty));
+      positions[gp + 1] = positions[pp + 1] + (vy + aw * ty + (az * tx - ax * tz));
+      positions[gp + 2] = positions[pp + 2] + (vz + aw * tz + (ax * ty - ay * tx));
     }
   }
   return { positions, globals };

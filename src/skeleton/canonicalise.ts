@@ -8,7 +8,8 @@
  */
 import type { CanonicalRig, Motion, Skeleton } from '../types.js';
 import type { Quat, Vec3 } from '../math/quat.js';
-import { qconj, qfromUnitVectors, qmulAt, qnormalizeAll, qrot } from '../math/quat.js';
+import { qconj, qfromUnitVectors, qrot } from '../math/quat.js';
+import { qmulF64, storeLocalUnitF32, storeUnitF32 } from '../math/quat-kernels.js';
 import { bestFitRotation } from '../math/align.js';
 import { forwardKinematics, restPositions } from '../math/fk.js';
 import {
@@ -269,32 +270,26 @@ export function motionToCanonical(motion: Motion, rig: CanonicalRig): Motion {
   const rotations = new Float32Array(F * J * 4);
   const rootPositions = new Float32Array(F * 3);
   const G = new Float64Array(J * 4); // canonical globals of one frame
-  const inv = new Float64Array(4);
   const hips = rig.fileJoint[0];
   const fileJoint = rig.fileJoint, restAlign = rig.restAlign, globals = fk.globals, positions = fk.positions;
-  // Element copies instead of set(subarray(...)): a subarray is an object, and this runs F x 22 times.
+  // No objects per frame (no subarrays), and each local rotation is normalised as it is stored (float32
+  // products drift off unit norm by ~1e-6 per joint level): the same numbers as storing, then qnormalizeAll.
   for (let f = 0; f < F; f++) {
     for (let c = 0; c < J; c++) {
       const fj = fileJoint[c], g = c * 4;
-      if (fj >= 0) qmulAt(G, g, globals, (f * nJ + fj) * 4, restAlign, g);
+      if (fj >= 0) qmulF64(G, g, globals, (f * nJ + fj) * 4, restAlign, g);
       else {
         const pg = CANONICAL_PARENTS[c] * 4;
         G[g] = G[pg]; G[g + 1] = G[pg + 1]; G[g + 2] = G[pg + 2]; G[g + 3] = G[pg + 3];
       }
       const o = (f * J + c) * 4;
-      if (c === 0) {
-        rotations[o] = G[0]; rotations[o + 1] = G[1]; rotations[o + 2] = G[2]; rotations[o + 3] = G[3];
-      } else {
-        const p = CANONICAL_PARENTS[c] * 4;
-        inv[0] = G[p]; inv[1] = -G[p + 1]; inv[2] = -G[p + 2]; inv[3] = -G[p + 3];
-        qmulAt(rotations, o, inv, 0, G, g);
-      }
+      if (c === 0) storeUnitF32(rotations, o, G[0], G[1], G[2], G[3]);
+      else storeLocalUnitF32(rotations, o, G, CANONICAL_PARENTS[c] * 4, g);
     }
     const h = (f * nJ + hips) * 3;
     rootPositions[f * 3] = positions[h]; rootPositions[f * 3 + 1] = positions[h + 1]; rootPositions[f * 3 + 2] = positions[h + 2];
   }
-  // float32 products drift off unit norm by ~1e-6 per joint level; store unit quaternions.
-  return { skeleton: rig.skeleton, fps: motion.fps, frameCount: F, rotations: qnormalizeAll(rotations), rootPositions };
+  return { skeleton: rig.skeleton, fps: motion.fps, frameCount: F, rotations, rootPositions };
 }
 
 /** Build the canonical rig of a file motion and express the motion on it. */
@@ -316,8 +311,8 @@ export function canonicalToMotion(clip: Motion, rig: CanonicalRig): Motion {
   rig.fileJoint.forEach((fj, c) => { if (fj >= 0) canonOf[fj] = c; });
   const rotations = new Float32Array(F * nJ * 4);
   const Gf = new Float64Array(nJ * 4); // file globals of one frame
-  const inv = new Float64Array(4);
-  const invA = new Float64Array(J * 4);
+  // inv(A_c), exact in float32 (negated float32 values).
+  const invA = new Float32Array(J * 4);
   for (let c = 0; c < J; c++) {
     invA[c * 4] = rig.restAlign[c * 4];
     for (let k = 1; k < 4; k++) invA[c * 4 + k] = -rig.restAlign[c * 4 + k];
@@ -329,27 +324,23 @@ export function canonicalToMotion(clip: Motion, rig: CanonicalRig): Motion {
   const rootPositions = new Float32Array(F * 3);
   const parents = fs.parents, globals = fk.globals, clipRoot = clip.rootPositions;
   const h0 = hips === 0 ? 0 : hipsFromRoot[0], h1 = hips === 0 ? 0 : hipsFromRoot[1], h2 = hips === 0 ? 0 : hipsFromRoot[2];
-  // Element copies instead of set([...]) / set(subarray(...)): both make objects, and this runs F x joints times.
+  // No objects per frame, and each rotation normalised as it is stored (as in motionToCanonical).
   for (let f = 0; f < F; f++) {
     for (let j = 0; j < nJ; j++) {
       const c = canonOf[j], g = j * 4;
-      if (c >= 0) qmulAt(Gf, g, globals, (f * J + c) * 4, invA, c * 4);
+      if (c >= 0) qmulF64(Gf, g, globals, (f * J + c) * 4, invA, c * 4);
       else if (j === 0) { Gf[0] = 1; Gf[1] = 0; Gf[2] = 0; Gf[3] = 0; }
       else {
         const pg = parents[j] * 4;
         Gf[g] = Gf[pg]; Gf[g + 1] = Gf[pg + 1]; Gf[g + 2] = Gf[pg + 2]; Gf[g + 3] = Gf[pg + 3];
       }
       const o = (f * nJ + j) * 4;
-      if (j === 0) { rotations[o] = Gf[0]; rotations[o + 1] = Gf[1]; rotations[o + 2] = Gf[2]; rotations[o + 3] = Gf[3]; }
-      else {
-        const p = parents[j] * 4;
-        inv[0] = Gf[p]; inv[1] = -Gf[p + 1]; inv[2] = -Gf[p + 2]; inv[3] = -Gf[p + 3];
-        qmulAt(rotations, o, inv, 0, Gf, g);
-      }
+      if (j === 0) storeUnitF32(rotations, o, Gf[0], Gf[1], Gf[2], Gf[3]);
+      else storeLocalUnitF32(rotations, o, Gf, parents[j] * 4, g);
     }
     const r = f * 3;
     rootPositions[r] = clipRoot[r] - h0; rootPositions[r + 1] = clipRoot[r + 1] - h1; rootPositions[r + 2] = clipRoot[r + 2] - h2;
   }
   // Non-root joints keep their rest offsets (the clip mean of any position channels), so no translations.
-  return { skeleton: fs, fps: clip.fps, frameCount: F, rotations: qnormalizeAll(rotations), rootPositions };
+  return { skeleton: fs, fps: clip.fps, frameCount: F, rotations, rootPositions };
 }

@@ -1,5 +1,5 @@
 /**
- * `npm run bench -- --stages [--frames 10000] [--runs 7] [--character FILE]`: frames/s of the stages outside
+ * `npm run bench -- --stages [--frames 10000] [--runs 9] [--warm 3] [--character FILE] [--only parse,canonicalise,export,parts,glb]`: frames/s of the stages outside
  * the network, today's code against the code before the speed work (the verbatim copies in
  * tests/helpers/reference-*.ts), in one process, on the same inputs.
  *
@@ -10,7 +10,7 @@
  *   finiteness, text), and its parts: canonicalToMotion, motionToBvh, writeBvh;
  * - write GLB: addAnimationToGltf of the copy onto an avatar (../shared/characters/valid, or --character).
  * Each pair is called alternately (old, new; then new, old: drift and load hit both alike), after warm-up calls;
- * the figures are medians of --runs runs. Every pair's outputs are compared first (text ===, bytes equal,
+ * the figures are medians of the CPU time (user + system) of --runs runs. Every pair's outputs are compared first (text ===, bytes equal,
  * float32 arrays bit-equal); a difference is printed and makes the exit status 1.
  */
 import { existsSync, readFileSync } from 'node:fs';
@@ -59,6 +59,12 @@ function same(a: unknown, b: unknown): boolean {
   return a === b;
 }
 
+/**
+ * CPU time of this process (user + system, ms). On a machine whose cores are shared with other jobs, wall time
+ * counts the time other processes held the core; CPU time does not (V8's parallel GC threads are counted).
+ */
+const cpuMs = (): number => { const u = process.cpuUsage(); return (u.user + u.system) / 1000; };
+
 interface Pair { stage: string; oldMs: number; newMs: number; identical: boolean }
 
 /** Time `oldFn` and `newFn` alternately; medians of `runs` runs after `warm` warm-up calls of each. */
@@ -69,9 +75,9 @@ function compare(stage: string, frames: number, runs: number, warm: number, oldF
   for (let r = 0; r < runs; r++) {
     const order = r % 2 === 0 ? [0, 1] : [1, 0];
     for (const k of order) {
-      const t0 = performance.now();
+      const t0 = cpuMs();
       (k === 0 ? oldFn : newFn)();
-      (k === 0 ? a : b).push(performance.now() - t0);
+      (k === 0 ? a : b).push(cpuMs() - t0);
     }
   }
   const p: Pair = { stage, oldMs: median(a), newMs: median(b), identical };
@@ -82,33 +88,35 @@ function compare(stage: string, frames: number, runs: number, warm: number, oldF
 export async function stagesMain(argv: string[]): Promise<number> {
   const { values } = parseArgs({
     args: argv, strict: true, allowPositionals: false,
-    options: { frames: { type: 'string' }, runs: { type: 'string' }, warm: { type: 'string' }, character: { type: 'string' } },
+    options: { frames: { type: 'string' }, runs: { type: 'string' }, warm: { type: 'string' }, character: { type: 'string' }, only: { type: 'string' } },
   });
   const frames = Math.max(1, Number(values.frames ?? 10_000) || 10_000);
-  const runs = Math.max(5, Number(values.runs ?? 7) || 7);
+  const runs = Math.max(5, Number(values.runs ?? 9) || 9);
   const warm = Math.max(1, Number(values.warm ?? 3) || 3);
+  const only = values.only?.split(',');
+  const want = (k: string) => !only || only.includes(k);
   const { text } = generateClip(frames);
-  process.stdout.write(`Stages at ${frames.toLocaleString('en')} frames (generateClip, 22 joints, 69 channels): medians of ${runs} alternating runs after ${warm} warm-up calls each; frames/s in thousands.\n\n`);
+  process.stdout.write(`Stages at ${frames.toLocaleString('en')} frames (generateClip, 22 joints, 69 channels): medians of the CPU time of ${runs} alternating runs after ${warm} warm-up calls each; frames/s in thousands.\n\n`);
   process.stdout.write('| stage | before ms | now ms | before frames/s | now frames/s | speed-up | identical output |\n|---|---:|---:|---:|---:|---:|---|\n');
   const pairs: Pair[] = [];
-  pairs.push(compare('parse (parseBvh)', frames, runs, warm, () => refParseBvh(text), () => parseBvh(text)));
+  if (want('parse')) pairs.push(compare('parse (parseBvh)', frames, runs, warm, () => refParseBvh(text), () => parseBvh(text)));
   const file = parseBvh(text);
   const canonKey = (r: unknown) => { const c = (r as ReturnType<typeof canonicalise>).clip; return [c.rotations, c.rootPositions, (r as ReturnType<typeof canonicalise>).rig.restAlign]; };
-  pairs.push(compare('canonicalise (bvhToMotion + canonicalise)', frames, runs, warm,
+  if (want('canonicalise')) pairs.push(compare('canonicalise (bvhToMotion + canonicalise)', frames, runs, warm,
     () => refCanonicalise(refBvhToMotion(file, { units: 'cm' }).motion), () => canonicalise(bvhToMotion(file, { units: 'cm' }).motion), canonKey));
   const { clip } = canonicalise(bvhToMotion(file, { units: 'cm' }).motion);
   const child = presetRig('child');
   const motion = copyRetarget(clip, child.skeleton);
-  pairs.push(compare('export BVH (exportBvh onto child)', frames, runs, warm, () => refExportBvh(motion, child), () => exportBvh(motion, child)));
+  if (want('export')) pairs.push(compare('export BVH (exportBvh onto child)', frames, runs, warm, () => refExportBvh(motion, child), () => exportBvh(motion, child)));
   const fileMotion = canonicalToMotion(motion, child);
-  pairs.push(compare('  part: canonicalToMotion', frames, runs, warm, () => refCanonicalToMotion(motion, child), () => canonicalToMotion(motion, child),
+  if (want('parts')) pairs.push(compare('  part: canonicalToMotion', frames, runs, warm, () => refCanonicalToMotion(motion, child), () => canonicalToMotion(motion, child),
     (r) => [(r as typeof fileMotion).rotations, (r as typeof fileMotion).rootPositions]));
   const tpl = child.source!.bvh, scale = child.source!.scale;
-  pairs.push(compare('  part: motionToBvh', frames, runs, warm, () => refMotionToBvh(fileMotion, tpl, scale), () => motionToBvh(fileMotion, tpl, scale)));
+  if (want('parts')) pairs.push(compare('  part: motionToBvh', frames, runs, warm, () => refMotionToBvh(fileMotion, tpl, scale), () => motionToBvh(fileMotion, tpl, scale)));
   const out = motionToBvh(fileMotion, tpl, scale);
-  pairs.push(compare('  part: writeBvh', frames, runs, warm, () => refWriteBvh(out), () => writeBvh(out)));
+  if (want('parts')) pairs.push(compare('  part: writeBvh', frames, runs, warm, () => refWriteBvh(out), () => writeBvh(out)));
   const charFile = values.character ? resolve(values.character) : avatarFiles()[0] ? join(AVATAR_DIR, avatarFiles()[0]) : null;
-  if (charFile && existsSync(charFile)) {
+  if (!want('glb')) { /* skipped */ } else if (charFile && existsSync(charFile)) {
     const bytes = new Uint8Array(readFileSync(charFile));
     const rig = await rigFromGltf(bytes, { fileName: charFile });
     const m = copyRetarget(clip, rig.skeleton);
