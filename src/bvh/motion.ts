@@ -121,23 +121,35 @@ export function bvhToMotion(file: BvhFile, options: BvhToMotionOptions = {}): Bv
   const rootPositions = new Float32Array(F * 3);
   const translations = hasTranslations ? new Float32Array(F * J * 3) : undefined;
 
+  // Per-joint layout in flat arrays, then frame by frame (each row of values and of the outputs is read or
+  // written once, in memory order; joint by joint walked the whole clip once per joint). The arithmetic per
+  // (frame, joint) is unchanged.
+  const nRot = new Int32Array(J), rotAt = new Int32Array(J * 3), axisAt = new Int32Array(J * 3), posAt = new Int32Array(J * 3);
+  const off = new Float64Array(J * 3), base = new Float64Array(J * 3);
   for (let j = 0; j < J; j++) {
     const { rotIdx, rotAxis, posIdx } = layouts[j];
-    const nr = rotIdx.length;
-    const o0 = file.joints[j].offset[0], o1 = file.joints[j].offset[1], o2 = file.joints[j].offset[2];
-    const p0 = posIdx[0], p1 = posIdx[1], p2 = posIdx[2];
-    // Relative channels add to the OFFSET component; absolute ones replace it.
-    const b0 = relative[j] ? o0 : 0, b1 = relative[j] ? o1 : 0, b2 = relative[j] ? o2 : 0;
-    for (let f = 0; f < F; f++) {
-      const row = f * C;
+    nRot[j] = rotIdx.length;
+    for (let r = 0; r < rotIdx.length; r++) { rotAt[j * 3 + r] = rotIdx[r]; axisAt[j * 3 + r] = rotAxis[r]; }
+    for (let k = 0; k < 3; k++) {
+      posAt[j * 3 + k] = posIdx[k];
+      off[j * 3 + k] = file.joints[j].offset[k];
+      // Relative channels add to the OFFSET component; absolute ones replace it.
+      base[j * 3 + k] = relative[j] ? off[j * 3 + k] : 0;
+    }
+  }
+  for (let f = 0; f < F; f++) {
+    const row = f * C;
+    for (let j = 0; j < J; j++) {
+      const nr = nRot[j], jr = j * 3;
       // Product of axis rotations in file order, inline (no allocation: this runs F x J times).
       let w = 1, x = 0, y = 0, z = 0;
       for (let r = 0; r < nr; r++) {
-        const h = v[row + rotIdx[r]] * DEG * 0.5;
+        const h = v[row + rotAt[jr + r]] * DEG * 0.5;
         const c = Math.cos(h), s = Math.sin(h);
+        const axis = axisAt[jr + r];
         let nw: number, nx: number, ny: number, nz: number;
-        if (rotAxis[r] === 0) { nw = w * c - x * s; nx = w * s + x * c; ny = y * c + z * s; nz = z * c - y * s; }
-        else if (rotAxis[r] === 1) { nw = w * c - y * s; nx = x * c - z * s; ny = w * s + y * c; nz = z * c + x * s; }
+        if (axis === 0) { nw = w * c - x * s; nx = w * s + x * c; ny = y * c + z * s; nz = z * c - y * s; }
+        else if (axis === 1) { nw = w * c - y * s; nx = x * c - z * s; ny = w * s + y * c; nz = z * c + x * s; }
         else { nw = w * c - z * s; nx = x * c + y * s; ny = y * c - x * s; nz = w * s + z * c; }
         w = nw; x = nx; y = ny; z = nz;
       }
@@ -145,9 +157,10 @@ export function bvhToMotion(file: BvhFile, options: BvhToMotionOptions = {}): Bv
       rotations[qi] = w; rotations[qi + 1] = x; rotations[qi + 2] = y; rotations[qi + 3] = z;
 
       if (j === 0 || translations) {
-        const tx = (p0 >= 0 ? b0 + v[row + p0] : o0) * scale;
-        const ty = (p1 >= 0 ? b1 + v[row + p1] : o1) * scale;
-        const tz = (p2 >= 0 ? b2 + v[row + p2] : o2) * scale;
+        const p0 = posAt[jr], p1 = posAt[jr + 1], p2 = posAt[jr + 2];
+        const tx = (p0 >= 0 ? base[jr] + v[row + p0] : off[jr]) * scale;
+        const ty = (p1 >= 0 ? base[jr + 1] + v[row + p1] : off[jr + 1]) * scale;
+        const tz = (p2 >= 0 ? base[jr + 2] + v[row + p2] : off[jr + 2]) * scale;
         if (j === 0) { rootPositions[f * 3] = tx; rootPositions[f * 3 + 1] = ty; rootPositions[f * 3 + 2] = tz; }
         if (translations) {
           const ti = (f * J + j) * 3;
@@ -295,28 +308,42 @@ export function motionToBvh(motion: Motion, template: BvhFile, scale: number): B
   const values = new Float64Array(F * C);
   const e = new Float64Array(3);
 
+  // Per-joint plan in flat arrays, then frame by frame: each row of values and of the rotations is written or
+  // read once, in memory order (joint by joint walked the whole clip once per joint). The arithmetic per
+  // (frame, joint) is unchanged; unwrapping reads the previous row, already written.
+  const nRot = new Int32Array(J), rotAt = new Int32Array(J * 3), posAt = new Int32Array(J * 3);
+  const axes = new Int32Array(J * 3), oneAxisOf = new Int32Array(J);
   for (let j = 0; j < J; j++) {
     const { rotIdx, posIdx } = layoutOf(joints[j]);
     const order = rotationOrder(joints[j]);
     const nr = order.length;
     const full = nr === 3 ? order : nr === 2 ? order + missingAxis(order) : '';
-    const oneAxis = nr === 1 ? 1 + 'XYZ'.indexOf(order) : 0;
     const [ai, aj, ak] = full ? eulerAxes(full) : [0, 1, 2];
-    for (let f = 0; f < F; f++) {
-      const row = f * C;
+    nRot[j] = nr;
+    oneAxisOf[j] = nr === 1 ? 1 + 'XYZ'.indexOf(order) : 0;
+    axes[j * 3] = ai; axes[j * 3 + 1] = aj; axes[j * 3 + 2] = ak;
+    for (let r = 0; r < nr; r++) rotAt[j * 3 + r] = rotIdx[r];
+    for (let k = 0; k < 3; k++) posAt[j * 3 + k] = posIdx[k];
+  }
+  for (let f = 0; f < F; f++) {
+    const row = f * C;
+    for (let j = 0; j < J; j++) {
+      const nr = nRot[j], jr = j * 3;
       const qi = (f * J + j) * 4;
       if (nr >= 2) {
-        qtoEulerDegAt(e, 0, rot, qi, ai, aj, ak);
+        qtoEulerDegAt(e, 0, rot, qi, axes[jr], axes[jr + 1], axes[jr + 2]);
         for (let r = 0; r < nr; r++) {
-          values[row + rotIdx[r]] = f > 0 ? unwrap(e[r], values[row - C + rotIdx[r]]) : e[r];
+          const idx = row + rotAt[jr + r];
+          values[idx] = f > 0 ? unwrap(e[r], values[idx - C]) : e[r];
         }
       } else if (nr === 1) {
-        let a = (2 * Math.atan2(rot[qi + oneAxis], rot[qi])) / DEG;
+        let a = (2 * Math.atan2(rot[qi + oneAxisOf[j]], rot[qi])) / DEG;
         if (a > 180) a -= 360; else if (a <= -180) a += 360;
-        values[row + rotIdx[0]] = f > 0 ? unwrap(a, values[row - C + rotIdx[0]]) : a;
+        const idx = row + rotAt[jr];
+        values[idx] = f > 0 ? unwrap(a, values[idx - C]) : a;
       }
       for (let k = 0; k < 3; k++) {
-        const pi = posIdx[k];
+        const pi = posAt[jr + k];
         if (pi < 0) continue;
         values[row + pi] = (j === 0 ? rootP[f * 3 + k] : tr![(f * J + j) * 3 + k]) * inv;
       }
