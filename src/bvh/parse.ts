@@ -533,25 +533,24 @@ function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[]): Floa
         throw new BvhError(sc.fileName, line, `frame ${f + 1} has more than ${C} values ` +
           '(each frame must be on its own line)');
       }
-      // Fast path, fused with the scan: [-+]digits[.digits] with at most 15 significant digits, ended by
-      // whitespace or the end of the text. mantissa / 10^frac is then correctly rounded (both exact doubles).
+      // Fast path, fused with the scan: [-+]digits[.digits] with at most 15 digits, ended by whitespace or the
+      // end of the text. The integer and fraction digits are two separate integers (two short dependency
+      // chains, no branch per digit); mantissa = int * 10^frac + fraction is exact (< 10^15), and
+      // mantissa / 10^frac is correctly rounded (both exact doubles). Anything else goes to parseNumber, which
+      // gives the same double for the longer forms the fast path used to take (leading zeros).
       let i = p, c = s.charCodeAt(i), neg = false;
       if (c === 45) { neg = true; c = s.charCodeAt(++i); } else if (c === 43) c = s.charCodeAt(++i);
-      let mant = 0, sig = 0, frac = 0, nd = 0;
-      while (c >= 48 && c <= 57) {
-        if (sig > 0 || c > 48) { mant = mant * 10 + (c - 48); sig++; }
-        nd++; c = s.charCodeAt(++i);
-      }
+      let ip = 0, ni = 0;
+      while (c >= 48 && c <= 57) { ip = ip * 10 + (c - 48); ni++; c = s.charCodeAt(++i); }
+      let fp = 0, nf = 0;
       if (c === 46) {
         c = s.charCodeAt(++i);
-        while (c >= 48 && c <= 57) {
-          if (sig > 0 || c > 48) { mant = mant * 10 + (c - 48); sig++; }
-          frac++; nd++; c = s.charCodeAt(++i);
-        }
+        while (c >= 48 && c <= 57) { fp = fp * 10 + (c - 48); nf++; c = s.charCodeAt(++i); }
       }
+      const nd = ni + nf;
       let value: number;
-      if (nd > 0 && sig <= 15 && frac <= 22 && (i >= n || isSpace(c))) {
-        value = frac > 0 ? mant / POW10[frac] : mant;
+      if (nd > 0 && nd <= 15 && (i >= n || isSpace(c))) {
+        value = nf > 0 ? (ip * POW10[nf] + fp) / POW10[nf] : ip;
         if (neg) value = -value;
         p = i;
       } else {
