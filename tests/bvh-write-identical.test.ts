@@ -9,7 +9,7 @@ import { parseBvh } from '../src/bvh/parse.js';
 import { bvhToMotion, motionToBvh } from '../src/bvh/motion.js';
 import type { BvhFile, BvhJoint, ChannelName } from '../src/bvh/types.js';
 import { writeBvh } from '../src/bvh/write.js';
-import { fixedText, writeFixed, MAX_FIXED_BYTES } from '../src/bvh/format.js';
+import { fixedText, writeFixed, writeFixed6, MAX_FIXED_BYTES } from '../src/bvh/format.js';
 import { exportBvh, importParsedBvh, NonFiniteError } from '../src/io.js';
 import { presetRig } from '../src/skeleton/presets.js';
 import { copyRetarget } from '../src/retarget/copy.js';
@@ -81,6 +81,11 @@ describe('writeBvh gives the text of the writer it replaced', () => {
         // The reference rule, applied through the reference writer on a one-value file.
         if (got !== fixedText(x, d) && bad.length < 5) bad.push(`${x} d=${d}: ${got} vs ${fixedText(x, d)}`);
       }
+    }
+    const view = new DataView(buf.buffer);
+    for (const x of vals) {
+      const got = String.fromCharCode(...buf.subarray(0, writeFixed6(view, buf, 0, x)));
+      if (got !== fixedText(x, 6) && bad.length < 5) bad.push(`${x} (writeFixed6): ${got} vs ${fixedText(x, 6)}`);
     }
     expect(bad).toEqual([]);
     // Whole files through both writers: the number rule, the column order and the layout at once.

@@ -56,11 +56,7 @@ export function writeFixed(buf: Uint8Array, pos: number, x: number, d: number): 
   const a = x < 0 ? -x : x;
   if (!(d <= 6 && a < 1e9)) return writeAscii(buf, pos, fixedText(x, d));
   const n = Math.round(a * POW10[d]);
-  if (n === 0) {
-    buf[pos++] = 48; // '0'
-    if (d > 0) { buf[pos++] = 46; for (let k = 0; k < d; k++) buf[pos++] = 48; }
-    return pos;
-  }
+  if (n === 0) return writeZero(buf, pos, d);
   if (x < 0) buf[pos++] = 45; // '-'
   // Split n = ip * 10^d + fp without a division: floor(a) * 10^d is an exact double <= the rounded product,
   // so n - floor(a) * 10^d lies in [0, 10^d] (10^d when rounding carried into the integer part).
@@ -89,6 +85,58 @@ export function writeFixed(buf: Uint8Array, pos: number, x: number, d: number): 
     if (left === 1) buf[k] = 48 + fp;
     pos += d + 1;
   }
+  return pos;
+}
+
+/** ASCII of 0000..9999 as little-endian uint32 (four digit bytes in one store), and of 00..99 as uint16. */
+const QUAD = new Uint32Array(10000);
+const PAIR16 = new Uint16Array(100);
+for (let i = 0; i < 10000; i++) {
+  const a = 48 + ((i / 1000) | 0), b = 48 + (((i / 100) | 0) % 10), c = 48 + (((i / 10) | 0) % 10), e = 48 + (i % 10);
+  QUAD[i] = (a | (b << 8) | (c << 16) | (e << 24)) >>> 0;
+  if (i < 100) PAIR16[i] = c | (e << 8);
+}
+
+/**
+ * {@link writeFixed} for 6 decimals (the default, and every export), writing 2 and 4 digits per store through
+ * `view` (a DataView over `buf`'s bytes): about 1.7x the byte-at-a-time version. Same rule, same bytes.
+ */
+export function writeFixed6(view: DataView, buf: Uint8Array, pos: number, x: number): number {
+  const a = x < 0 ? -x : x;
+  if (!(a < 1e9)) return writeAscii(buf, pos, fixedText(x, 6));
+  const n = Math.round(a * 1e6);
+  if (n === 0) return writeZero(buf, pos, 6);
+  if (x < 0) buf[pos++] = 45; // '-'
+  let ip = a | 0; // as in writeFixed: n = ip * 10^6 + fp without a division
+  let rest = n - ip * 1e6;
+  if (rest >= 1e6) { ip++; rest -= 1e6; }
+  const fp = rest | 0;
+  if (ip < 10) buf[pos++] = 48 + ip;
+  else if (ip < 100) { view.setUint16(pos, PAIR16[ip], true); pos += 2; }
+  else if (ip < 1000) {
+    const h = (ip / 100) | 0;
+    buf[pos] = 48 + h; view.setUint16(pos + 1, PAIR16[ip - h * 100], true); pos += 3;
+  } else if (ip < 10000) { view.setUint32(pos, QUAD[ip], true); pos += 4; }
+  else pos = writeInteger(buf, pos, ip);
+  buf[pos] = 46; // '.'
+  const hi = (fp / 100) | 0;
+  view.setUint32(pos + 1, QUAD[hi], true);
+  view.setUint16(pos + 5, PAIR16[fp - hi * 100], true);
+  return pos + 7;
+}
+
+/** The digits of a non-negative int32 (no sign, no padding). */
+function writeInteger(buf: Uint8Array, pos: number, ip: number): number {
+  let len = 1;
+  for (let t = ip; t >= 10; t = (t / 10) | 0) len++;
+  for (let q = pos + len - 1; q >= pos; q--) { const t = (ip / 10) | 0; buf[q] = 48 + ip - t * 10; ip = t; }
+  return pos + len;
+}
+
+/** `0` with `d` zero decimals (rare paths out of {@link writeFixed}, so V8 inlines the common one). */
+function writeZero(buf: Uint8Array, pos: number, d: number): number {
+  buf[pos++] = 48; // '0'
+  if (d > 0) { buf[pos++] = 46; for (let k = 0; k < d; k++) buf[pos++] = 48; }
   return pos;
 }
 

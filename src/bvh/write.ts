@@ -7,7 +7,7 @@
  * character for character what the string-per-number writer gave (tests/bvh-write-identical.test.ts).
  */
 import type { BvhFile } from './types.js';
-import { fixedText, MAX_FIXED_BYTES, writeFixed } from './format.js';
+import { fixedText, MAX_FIXED_BYTES, writeFixed, writeFixed6 } from './format.js';
 
 /** Options of {@link writeBvh}. */
 export interface WriteBvhOptions {
@@ -86,19 +86,21 @@ function writeFrames(file: BvhFile, columns: Int32Array, d: number, finiteOnly: 
   // Room for a typical value ("-123.456789 " is 12 bytes); each frame first makes sure its worst case fits.
   const rowMax = C * (MAX_FIXED_BYTES + 1) + 1;
   let buf = new Uint8Array(Math.max(rowMax, F * (C * 12 + 1)));
+  let view = new DataView(buf.buffer);
   let pos = 0;
   for (let f = 0; f < F; f++) {
     if (pos + rowMax > buf.length) {
       const grown = new Uint8Array(Math.max(buf.length * 2, pos + rowMax));
       grown.set(buf.subarray(0, pos));
       buf = grown;
+      view = new DataView(buf.buffer);
     }
     const b = f * C;
     for (let c = 0; c < C; c++) {
       const x = v[b + columns[c]];
       if (finiteOnly && x - x !== 0) return null; // NaN or +-Infinity
       if (c > 0) buf[pos++] = 32;
-      pos = writeFixed(buf, pos, x, d);
+      pos = d === 6 ? writeFixed6(view, buf, pos, x) : writeFixed(buf, pos, x, d);
     }
     buf[pos++] = 10;
   }
