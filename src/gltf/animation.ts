@@ -14,7 +14,7 @@
  * rotation and the bind pose is unchanged.
  */
 import type { CanonicalRig, Motion } from '../types.js';
-import { canonicalToMotion } from '../skeleton/canonicalise.js';
+import { canonicalToFileMotion } from '../skeleton/canonicalise.js';
 import { mat4InvertAffine, mat4Rotation, mat4Scale } from '../math/mat4.js';
 import { findResource, GltfError, readGltf, writeGlb, type GltfDocument, type GltfJson } from './container.js';
 import { GLTF_UNIT_CM } from './rig.js';
@@ -123,13 +123,16 @@ export function gltfNodeTracks(motion: Motion, rig: CanonicalRig): { times: Floa
   const ch = rig.character ?? fail('the rig was not read from a glTF character (use rigFromGltf)');
   if (motion.frameCount < 1) fail('the motion has no frames');
   if (!(motion.fps > 0)) fail(`the motion's fps must be positive, got ${motion.fps}`);
-  const file = canonicalToMotion(motion, rig); // rig-local rotations, root world position (cm)
-  const F = file.frameCount;
   const fs = rig.fileSkeleton;
   const J = fs.names.length;
   const canonOf = new Int32Array(J).fill(-1);
   rig.fileJoint.forEach((fj, c) => { if (fj >= 0) canonOf[fj] = c; });
   const animated = Array.from({ length: J }, (_, j) => j).filter((j) => j === 0 || canonOf[j] >= 0);
+  // Rig-local rotations (of the animated joints only: the others get no track), root world position (cm).
+  const needed = new Uint8Array(J);
+  for (const j of animated) needed[j] = 1;
+  const file = canonicalToFileMotion(motion, rig, needed);
+  const F = file.frameCount;
   const times = new Float32Array(F);
   for (let f = 0; f < F; f++) times[f] = f / motion.fps;
   const tracks: GltfNodeTrack[] = [];

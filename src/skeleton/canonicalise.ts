@@ -303,6 +303,16 @@ export function canonicalise(motion: Motion, options: CanonicaliseOptions = {}):
  * joints get `A_parent * L' * inv(A)`, in-between and unmapped joints the identity.
  */
 export function canonicalToMotion(clip: Motion, rig: CanonicalRig): Motion {
+  return canonicalToFileMotion(clip, rig);
+}
+
+/**
+ * {@link canonicalToMotion}, computing the local rotations of the joints in `needed` only (1 = needed; all
+ * when omitted); the others are left zero. For the glTF writer, which animates the ~22 mapped joints of a
+ * character with a hundred or more (fingers, face): normalising the rest was most of its time. The joints
+ * computed get the very same numbers.
+ */
+export function canonicalToFileMotion(clip: Motion, rig: CanonicalRig, needed?: Uint8Array): Motion {
   const F = clip.frameCount;
   const fs = rig.fileSkeleton;
   const nJ = fs.names.length;
@@ -335,6 +345,7 @@ export function canonicalToMotion(clip: Motion, rig: CanonicalRig): Motion {
         Gf[g] = Gf[pg]; Gf[g + 1] = Gf[pg + 1]; Gf[g + 2] = Gf[pg + 2]; Gf[g + 3] = Gf[pg + 3];
       }
       const o = (f * nJ + j) * 4;
+      if (needed && !needed[j]) continue;
       if (j === 0) storeUnitF32(rotations, o, Gf[0], Gf[1], Gf[2], Gf[3]);
       else storeLocalUnitF32(rotations, o, Gf, parents[j] * 4, g);
     }
