@@ -2,7 +2,7 @@ import { describe, expect, it } from 'vitest';
 import { hypot2, hypot4 } from '../src/math/hypot.js';
 import { rng } from './helpers/random.js';
 
-/** Bit pattern of a double (distinguishes -0 and NaN payloads are not at stake: NaN is compared as NaN). */
+/** The same double: Object.is (so -0 differs from 0, and NaN equals NaN). */
 const same = (a: number, b: number) => Object.is(a, b);
 
 describe('hypot2 / hypot4 are Math.hypot, bit for bit', () => {

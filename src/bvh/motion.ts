@@ -306,7 +306,9 @@ export function motionToBvh(motion: Motion, template: BvhFile, scale: number): B
     return joint;
   });
   const values = new Float64Array(F * C);
-  const e = new Float64Array(3);
+  const angles = new Float64Array(J * 3); // each joint's Euler angles of its latest frame
+  // The rotations' bits, to see a quaternion repeat exactly (a Float32Array always allows the view).
+  const bits = rot instanceof Float32Array ? new Int32Array(rot.buffer, rot.byteOffset, rot.length) : null;
 
   // Per-joint plan in flat arrays, then frame by frame: each row of values and of the rotations is written or
   // read once, in memory order (joint by joint walked the whole clip once per joint). The arithmetic per
@@ -331,10 +333,15 @@ export function motionToBvh(motion: Motion, template: BvhFile, scale: number): B
       const nr = nRot[j], jr = j * 3;
       const qi = (f * J + j) * 4;
       if (nr >= 2) {
-        qtoEulerDegAt(e, 0, rot, qi, axes[jr], axes[jr + 1], axes[jr + 2]);
+        // A joint whose quaternion has the same bits as in the previous frame (in-between and unmapped joints
+        // of a retargeted clip are the identity in every frame) has the same angles: reuse them.
+        const p = qi - J * 4;
+        if (!(f > 0 && bits !== null && bits[qi] === bits[p] && bits[qi + 1] === bits[p + 1] && bits[qi + 2] === bits[p + 2] && bits[qi + 3] === bits[p + 3])) {
+          qtoEulerDegAt(angles, jr, rot, qi, axes[jr], axes[jr + 1], axes[jr + 2]);
+        }
         for (let r = 0; r < nr; r++) {
           const idx = row + rotAt[jr + r];
-          values[idx] = f > 0 ? unwrap(e[r], values[idx - C]) : e[r];
+          values[idx] = f > 0 ? unwrap(angles[jr + r], values[idx - C]) : angles[jr + r];
         }
       } else if (nr === 1) {
         let a = (2 * Math.atan2(rot[qi + oneAxisOf[j]], rot[qi])) / DEG;
