@@ -15,7 +15,7 @@ import type { CanonicalRig, Motion, Skeleton } from '../../src/types.js';
 import type { Quat, Vec3 } from './reference-quat.js';
 import { qconj, qfromUnitVectors, qmulAt, qnormalizeAll, qrot } from './reference-quat.js';
 import { bestFitRotation } from '../../src/math/align.js';
-import { forwardKinematics, restPositions } from '../../src/math/fk.js';
+import { forwardKinematics, restPositions } from './reference-fk.js';
 import {
   BONE_DIRECTIONS, CANONICAL_CHILDREN, CANONICAL_JOINTS, CANONICAL_PARENTS, JOINT_COUNT, LEAF_DIRECTIONS,
 } from '../../src/skeleton/canonical.js';
