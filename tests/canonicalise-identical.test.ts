@@ -65,6 +65,31 @@ describe('reading and canonicalising are bit-identical to the code they replaced
     });
   }
 
+  it('parseBvh: the same values, position, line count and errors on odd motion blocks', () => {
+    const head = ['HIERARCHY', 'ROOT Hips', '{', 'OFFSET 0 0 0', 'CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation',
+      'JOINT Leg', '{', 'OFFSET 1 -2 0', 'CHANNELS 3 Zrotation Xrotation Yrotation', 'End Site', '{', 'OFFSET 0 -3 0', '}', '}', '}', 'MOTION'].join('\n');
+    const rows = ['0 1 2 3 4 5 6 7 8', '-0.0000001 1.23456789 +2 3e2 .5 5. -0 1234567890123456 0.0000000000001234',
+      '\t1\t2  3 4 5 6 7 8 9 ', '1.5e-3 -2E+2 3 4 5 6 7 8 9'];
+    const r = rng(11);
+    const rand = () => Array.from({ length: 9 }, () => ((r() - 0.5) * 10 ** Math.floor(r() * 8)).toFixed(Math.floor(r() * 9))).join(' ');
+    const body = (nl: string, extra = '') => `Frames: ${rows.length + 40}${nl}Frame Time: 0.0083333${nl}${[...rows, ...Array.from({ length: 40 }, rand)].join(nl)}${extra}`;
+    const texts = [
+      `${head}\n${body('\n')}\n`, `${head}\r\n${body('\r\n')}\r\n`, `${head}\r${body('\r')}`, `${head}\n${body('\n')}`,
+      `${head}\n${body('\n\n \t\n')}\n\n`, `${head}\n${body('\n', '\n1 2 3 4 5 6 7 8 9\n')}`, // an extra frame line
+      `${head}\n${body('\n').replace('3 4 5', '3 4 é')}`, `${head}\n${body('\n').replace('3 4 5', '3 4 NaN')}`,
+      `${head}\n${body('\n').replace('3 4 5', '3 4 inf')}`, `${head}\n${body('\n').replace('3 4 5', '3 4 5 6')}`,
+      `${head}\n${body('\n').replace('3 4 5', '3 4')}`, `${head}\n${body('\n').slice(0, -30)}`, `${head}\n${body('\n').replace('7 8', '7 8\u2028')}`,
+      `${head}\n${body('\n').replace('0 1 2', '0 1{ 2')}`, `${head}\n${body('\n', '\nrubbish')}`,
+    ];
+    for (const [t, text] of texts.entries()) {
+      const run = (fn: () => ReturnType<typeof parseBvh>) => { try { return fn(); } catch (e) { return (e as Error).message; } };
+      const a = run(() => parseBvh(text)), b = run(() => refParseBvh(text));
+      if (typeof a === 'string' || typeof b === 'string') { expect(a, `text ${t}`).toBe(b); continue; }
+      expectBits(a.values, b.values, `text ${t}: values`);
+      expect({ ...a, values: null }, `text ${t}`).toEqual({ ...b, values: null });
+    }
+  });
+
   it('qnormalizeAll and qtoEulerDegAt: the same bits on random, scaled, tiny, zero and non-finite quaternions', () => {
     const r = rng(3);
     const N = 50_000;

@@ -249,7 +249,8 @@ export function parseBvh(text: string, options: ParseBvhOptions = {}): BvhFile {
   const { joints, channelCount } = readHierarchy(sc, options.maxJoints ?? MAX_BVH_JOINTS);
   const { frameCount, frameTime, line } = readMotionHeader(sc, options.maxFrames ?? MAX_BVH_FRAMES);
   if (channelCount === 0) sc.fail(line, 'the hierarchy has no CHANNELS, so there is no motion to read');
-  const values = readFrames(sc, frameCount, channelCount, joints);
+  // The byte reader takes the common case; anything it does not (errors included) is read by readFrames.
+  const values = readFramesAscii(sc, frameCount, channelCount) ?? readFrames(sc, frameCount, channelCount, joints);
   const extra = readExtraFrameLines(sc, frameCount, channelCount);
   const file: BvhFile = { joints, frameCount, frameTime, channelCount, values };
   if (extra > 0) {
@@ -492,6 +493,87 @@ function skipBlanksAt(s: string, p: number, n: number): number {
   return p;
 }
 
+/** Characters per block of {@link readFramesAscii} (extended to the end of the line it ends in). */
+const ASCII_CHUNK = 1 << 20;
+const ENCODER = new TextEncoder();
+
+/**
+ * {@link readFrames} over bytes, for the common case: the frames are read a block of whole lines at a time,
+ * encoded into a byte buffer (`encodeInto`, a fast copy for ASCII text), and scanned there; reading bytes from a
+ * typed array is about twice as fast as `charCodeAt` on the string, and the copy costs a few percent of that.
+ * Only well-formed frames are read here: a block that is not pure ASCII, a token that is no number, a short or
+ * long line, a truncated file, return null (nothing consumed), and readFrames reads the frames again from the
+ * start, with its exact errors. The numbers are those readFrames gives: the same fast path (at most 15 digits:
+ * integer and fraction digits as exact integers, `mantissa / 10^frac` correctly rounded) and parseNumber on the
+ * same characters for every other token. The scanner's position and line count end where readFrames leaves them.
+ */
+function readFramesAscii(sc: Scanner, F: number, C: number): Float64Array | null {
+  const s = sc.s, n = sc.n;
+  const declared = F * C;
+  if (declared > Math.floor((n - sc.pos) / 2) + 1) return null; // cannot fit: readFrames says where it ends
+  const values = new Float64Array(declared);
+  const num = new Float64Array(1);
+  let buf = new Uint8Array(Math.min(n - sc.pos, ASCII_CHUNK) + 1);
+  // The block is the characters [cs, cs + len) of the text, at buf[0..len); buf[len] is a LF sentinel, so every
+  // scan stops at the block's end (blocks end after a LF or at the end of the text).
+  let cs = sc.pos, len = 0, i = 0, line = sc.line;
+  for (let f = 0; f < F; f++) {
+    // Skip blank lines, across blocks.
+    for (;;) {
+      if (i >= len) {
+        cs += len;
+        if (cs >= n) return null; // truncated
+        const e = s.indexOf('\n', cs + ASCII_CHUNK);
+        len = (e < 0 ? n : e + 1) - cs;
+        if (buf.length < len + 1) buf = new Uint8Array(len + 1);
+        const r = ENCODER.encodeInto(s.substring(cs, cs + len), buf);
+        if (r.read !== len || r.written !== len) return null; // not ASCII: char and byte offsets would differ
+        buf[len] = CH_NL;
+        i = 0;
+      }
+      const c = buf[i];
+      if (c === CH_SP || c === CH_TAB || c === CH_VT || c === CH_FF) i++;
+      else if (c === CH_NL) { i++; line++; } else if (c === CH_CR) { i += i + 1 < len && buf[i + 1] === CH_NL ? 2 : 1; line++; } else break;
+    }
+    const base = f * C;
+    let k = 0;
+    for (;;) {
+      let c = buf[i];
+      while (c === CH_SP || c === CH_TAB || c === CH_VT || c === CH_FF) c = buf[++i];
+      if (c === CH_NL || c === CH_CR) break;
+      if (k >= C) return null;
+      const start = i;
+      let neg = false;
+      if (c === 45) { neg = true; c = buf[++i]; } else if (c === 43) c = buf[++i];
+      let ip = 0, ni = 0, fp = 0, nf = 0;
+      while (c >= 48 && c <= 57) { ip = ip * 10 + (c - 48); ni++; c = buf[++i]; }
+      if (c === 46) {
+        c = buf[++i];
+        while (c >= 48 && c <= 57) { fp = fp * 10 + (c - 48); nf++; c = buf[++i]; }
+      }
+      let value: number;
+      const nd = ni + nf;
+      if (nd > 0 && nd <= 15 && (c === CH_SP || c === CH_NL || c === CH_CR || c === CH_TAB || c === CH_VT || c === CH_FF)) {
+        // The integer ip * 10^nf + fp is readFrames' mantissa (exact below 10^15).
+        value = nf > 0 ? (ip * POW10[nf] + fp) / POW10[nf] : ip;
+        if (neg) value = -value;
+      } else {
+        i = start;
+        c = buf[i];
+        while (!(c === CH_SP || c === CH_NL || c === CH_CR || c === CH_TAB || c === CH_VT || c === CH_FF)) c = buf[++i];
+        if (parseNumber(s, cs + start, cs + i, num) !== NumKind.Ok) return null;
+        value = num[0];
+      }
+      values[base + k++] = value;
+    }
+    if (k < C) return null;
+    // The line break (at the end of the text, the sentinel: nothing to consume).
+    if (cs + i < n) { i += buf[i] === CH_CR && i + 1 < len && buf[i + 1] === CH_NL ? 2 : 1; line++; }
+  }
+  sc.pos = cs + i; sc.line = line;
+  return values;
+}
+
 /**
  * Reads the declared frames: `F` lines of `C` numbers each (blank lines between frames are skipped); returns
  * the values, row-major `[F, C]`. Hot loop: char codes only, no substrings unless a token fails to parse.
@@ -533,24 +615,25 @@ function readFrames(sc: Scanner, F: number, C: number, joints: BvhJoint[]): Floa
         throw new BvhError(sc.fileName, line, `frame ${f + 1} has more than ${C} values ` +
           '(each frame must be on its own line)');
       }
-      // Fast path, fused with the scan: [-+]digits[.digits] with at most 15 digits, ended by whitespace or the
-      // end of the text. The integer and fraction digits are two separate integers (two short dependency
-      // chains, no branch per digit); mantissa = int * 10^frac + fraction is exact (< 10^15), and
-      // mantissa / 10^frac is correctly rounded (both exact doubles). Anything else goes to parseNumber, which
-      // gives the same double for the longer forms the fast path used to take (leading zeros).
+      // Fast path, fused with the scan: [-+]digits[.digits] with at most 15 significant digits, ended by
+      // whitespace or the end of the text. mantissa / 10^frac is then correctly rounded (both exact doubles).
       let i = p, c = s.charCodeAt(i), neg = false;
       if (c === 45) { neg = true; c = s.charCodeAt(++i); } else if (c === 43) c = s.charCodeAt(++i);
-      let ip = 0, ni = 0;
-      while (c >= 48 && c <= 57) { ip = ip * 10 + (c - 48); ni++; c = s.charCodeAt(++i); }
-      let fp = 0, nf = 0;
+      let mant = 0, sig = 0, frac = 0, nd = 0;
+      while (c >= 48 && c <= 57) {
+        if (sig > 0 || c > 48) { mant = mant * 10 + (c - 48); sig++; }
+        nd++; c = s.charCodeAt(++i);
+      }
       if (c === 46) {
         c = s.charCodeAt(++i);
-        while (c >= 48 && c <= 57) { fp = fp * 10 + (c - 48); nf++; c = s.charCodeAt(++i); }
+        while (c >= 48 && c <= 57) {
+          if (sig > 0 || c > 48) { mant = mant * 10 + (c - 48); sig++; }
+          frac++; nd++; c = s.charCodeAt(++i);
+        }
       }
-      const nd = ni + nf;
       let value: number;
-      if (nd > 0 && nd <= 15 && (i >= n || isSpace(c))) {
-        value = nf > 0 ? (ip * POW10[nf] + fp) / POW10[nf] : ip;
+      if (nd > 0 && sig <= 15 && frac <= 22 && (i >= n || isSpace(c))) {
+        value = frac > 0 ? mant / POW10[frac] : mant;
         if (neg) value = -value;
         p = i;
       } else {
