@@ -20,11 +20,6 @@ const ZEROS = ['', '0', '00', '000', '0000', '00000', '000000'];
 const PAIRS = new Uint8Array(200);
 for (let i = 0; i < 100; i++) { PAIRS[2 * i] = 48 + ((i / 10) | 0); PAIRS[2 * i + 1] = 48 + (i % 10); }
 
-/** Whether `x` takes the integer path of the rule with `d` decimals (else `toFixed`). */
-export function isFastFixed(x: number, d: number): boolean {
-  return d <= 6 && Math.abs(x) < 1e9;
-}
-
 /** Text of `x` with `d` decimals (the module's rule); the hierarchy and the rare values use it. */
 export function fixedText(x: number, d: number): string {
   const a = Math.abs(x);
@@ -50,7 +45,7 @@ export const MAX_FIXED_BYTES = 40;
 /**
  * Write `x` with `d` decimals (the module's rule) as ASCII into `buf` from `pos`; returns the position after it.
  * The caller guarantees {@link MAX_FIXED_BYTES} bytes of room. Non-finite values are written as `toFixed` writes
- * them (`NaN`, `Infinity`); callers that must refuse them test {@link isFastFixed} first or scan themselves.
+ * them (`NaN`, `Infinity`); callers that must refuse them check first (the BVH writer does, per value).
  */
 export function writeFixed(buf: Uint8Array, pos: number, x: number, d: number): number {
   const a = x < 0 ? -x : x;
