@@ -32,8 +32,10 @@ globbing `<out>/*.npz` never trains on them. Without SOURCES.json every `*.bvh` 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import copy
 import json
+import multiprocessing
 import os
 import shutil
 import subprocess
@@ -107,6 +109,73 @@ def run_canonical(bvh_path: Path, out_json: Path, units: str | None = None, time
         tail = "\n    ".join(msg[-8:]) if msg else f"exit status {r.returncode}"
         raise PrepareError(f"the canonical command failed:\n    {tail}")
     return json.loads(out_json.read_text())
+
+
+def run_canonical_many(jobs: list[tuple[Path, Path | None]], out_dir: Path, units: str | None = None, workers: int = 0,
+                       timeout: float = 7200.0) -> dict[Path, dict]:
+    """Run the TypeScript `canonical FILE... --out-dir DIR --jobs N` once for many files: one Node process, N worker
+    threads, so a file costs its canonicalisation and not a process start (about 0.9 s each before). ``jobs`` are
+    (path, skeleton) pairs; an AMC clip takes the one .asf in its folder, so a pair whose skeleton is not that one,
+    and files whose stems repeat (their canonical files would meet in DIR), are left out for `run_canonical`.
+    Returns ``{path: {"ok": True, "out": Path} | {"ok": False, "error": str}}`` for the files it ran."""
+    seen: dict[str, int] = {}
+    for path, _ in jobs:
+        seen[path.stem] = seen.get(path.stem, 0) + 1
+    batch = [path for path, skel in jobs
+             if seen[path.stem] == 1 and (skel is None or _only_asf_in(path.parent) == skel)]
+    if not batch:
+        return {}
+    cmd = canonical_command() + [str(p) for p in batch] + ["--out-dir", str(out_dir), "--jobs", str(workers or os.cpu_count() or 1)]
+    if units:
+        cmd += ["--units", units]
+    try:
+        r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        raise PrepareError(f"the canonical command timed out after {timeout:.0f} s") from e
+    results: dict[Path, dict] = {}
+    by_name = {str(p): p for p in batch}
+    for line in r.stdout.splitlines():
+        try:
+            doc = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        path = by_name.get(doc.get("file", ""))
+        if path is None:
+            continue
+        results[path] = {"ok": True, "out": Path(doc["out"])} if doc.get("ok") else {"ok": False, "error": doc.get("error", "failed")}
+    if not results:
+        msg = (r.stderr or r.stdout or "").strip().splitlines()
+        raise PrepareError("the canonical command failed:\n    " + ("\n    ".join(msg[-8:]) if msg else f"exit status {r.returncode}"))
+    return results
+
+
+def _only_asf_in(folder: Path) -> Path | None:
+    """The one .asf in ``folder`` (what the canonical command pairs an AMC with), or None."""
+    found = sorted(folder.glob("*.asf")) + sorted(p for p in folder.glob("*.ASF") if p.suffix == ".ASF")
+    return found[0] if len(found) == 1 else None
+
+
+def precomputed_canonical(result: dict):
+    """A ``canonical_fn`` for :func:`prepare_file` that returns what :func:`run_canonical_many` wrote for the file."""
+
+    def canonical_fn(bvh_path: Path, out_json: Path, units: str | None = None, asf: Path | None = None) -> dict:
+        if not result["ok"]:
+            raise PrepareError(f"the canonical command failed:\n    {result['error']}")
+        return json.loads(Path(result["out"]).read_text())
+
+    return canonical_fn
+
+
+def _prepare_job(args: tuple) -> tuple[int, dict | None, str | None]:
+    """One file's check and resampling in a worker process: (k, entry, None) or (k, None, reason)."""
+    k, path, out_dir, fps, units, tolerance, skel, pre = args
+    try:
+        if not path.is_file():
+            raise PrepareError(f"{path} does not exist")
+        fn = precomputed_canonical(pre) if pre is not None else run_canonical
+        return k, prepare_file(path, out_dir, fps=fps, units=units, tolerance=tolerance, canonical_fn=fn, asf=skel), None
+    except (PrepareError, BvhError, AsfError, OSError, ValueError, KeyError) as e:
+        return k, None, str(e) if not isinstance(e, KeyError) else f"missing key {e} in the canonical JSON"
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -361,6 +430,7 @@ def main_prepare(argv: list[str] | None = None) -> int:
     ap.add_argument("--units", choices=sorted(UNIT_SCALES), default=None,
                     help="units of the files (default: detected by the canonicaliser)")
     ap.add_argument("--tolerance", type=float, default=TOLERANCE_CM, help="position check tolerance in cm (default: 1e-3)")
+    ap.add_argument("--jobs", type=int, default=0, help="worker threads and processes (default: one per core)")
     args = ap.parse_args(argv)
 
     if args.files:
@@ -391,37 +461,50 @@ def main_prepare(argv: list[str] | None = None) -> int:
     ok = 0
     n = len(jobs)
     t_all = time.time()
-    for k, (path, use, skel) in enumerate(jobs, start=1):
-        stem = path.stem
-        sub = "" if use == "train" else "eval"
-        out_dir = args.out / sub if sub else args.out
-        prefix = f"[{k}/{n}] {path.name}"
-        print(f"{prefix}: ...", flush=True)
+    workers = args.jobs or os.cpu_count() or 1
+    with tempfile.TemporaryDirectory(prefix="tdcn-prepare-") as canon_dir:
+        # 1. every canonical clip file from one Node process on `workers` threads (the batch machinery);
+        # 2. the boundary checks and resampling (numpy) on `workers` processes.
+        print(f"prepare: {n} files, canonicalising on {workers} worker thread(s) ...", flush=True)
         try:
-            if not path.is_file():
-                raise PrepareError(f"{path} does not exist")
-            entry = prepare_file(path, out_dir, fps=args.fps, units=args.units, tolerance=args.tolerance, asf=skel)
-            entry["use"] = use
-            entry["file"] = f"{sub}/{entry['file']}" if sub else entry["file"]
-            index["files"][stem] = entry
-            ok += 1
-            approx = ""
-            if entry["approximateJoints"]:
-                approx = (f"; {len(entry['approximateJoints'])} joints below lossy/moving joints, "
-                          f"max {entry['maxApproximateErrorCm']:.3g} cm")
-            print(
-                f"{prefix}: ok, {entry['framesBefore']} frames @ {entry['fpsSource']:g} fps -> {entry['framesAfter']} @ "
-                f"{args.fps:g}, units {entry['units']}, virtual {entry['virtual'] or '-'}, "
-                f"max position error {entry['maxPositionErrorCm']:.2e} cm{approx} ({entry['seconds']:.1f} s)",
-                flush=True,
-            )
-        except (PrepareError, BvhError, AsfError, OSError, ValueError, KeyError) as e:
-            reason = str(e) if not isinstance(e, KeyError) else f"missing key {e} in the canonical JSON"
-            index["files"][stem] = {"source": path.name, "status": "failed", "use": use, "error": reason}
-            stale = out_dir / f"{stem}.npz"
-            if stale.exists():
-                stale.unlink()
-            print(f"{prefix}: FAILED: {reason}", file=sys.stderr, flush=True)
+            pre = run_canonical_many([(p, skel) for p, _, skel in jobs if p.is_file()], Path(canon_dir), args.units, workers)
+        except PrepareError as e:
+            print(f"prepare: {e}", file=sys.stderr)
+            return 1
+        print(f"prepare: canonicalised {sum(r['ok'] for r in pre.values())}/{len(pre)} in one process "
+              f"({time.time() - t_all:.1f} s); checking on {workers} process(es) ...", flush=True)
+        tasks = []
+        for k, (path, use, skel) in enumerate(jobs, start=1):
+            out_dir = args.out / "eval" if use != "train" else args.out
+            tasks.append((k, path, out_dir, args.fps, args.units, args.tolerance, skel, pre.get(path)))
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            for k, entry, reason in pool.map(_prepare_job, tasks):
+                path, use, _ = jobs[k - 1]
+                stem = path.stem
+                sub = "" if use == "train" else "eval"
+                out_dir = args.out / sub if sub else args.out
+                prefix = f"[{k}/{n}] {path.name}"
+                if entry is not None:
+                    entry["use"] = use
+                    entry["file"] = f"{sub}/{entry['file']}" if sub else entry["file"]
+                    index["files"][stem] = entry
+                    ok += 1
+                    approx = ""
+                    if entry["approximateJoints"]:
+                        approx = (f"; {len(entry['approximateJoints'])} joints below lossy/moving joints, "
+                                  f"max {entry['maxApproximateErrorCm']:.3g} cm")
+                    print(
+                        f"{prefix}: ok, {entry['framesBefore']} frames @ {entry['fpsSource']:g} fps -> {entry['framesAfter']} @ "
+                        f"{args.fps:g}, units {entry['units']}, virtual {entry['virtual'] or '-'}, "
+                        f"max position error {entry['maxPositionErrorCm']:.2e} cm{approx} ({entry['seconds']:.1f} s)",
+                        flush=True,
+                    )
+                else:
+                    index["files"][stem] = {"source": path.name, "status": "failed", "use": use, "error": reason}
+                    stale = out_dir / f"{stem}.npz"
+                    if stale.exists():
+                        stale.unlink()
+                    print(f"{prefix}: FAILED: {reason}", file=sys.stderr, flush=True)
     tmp = index_path.with_suffix(".json.part")
     tmp.write_text(json.dumps(index, indent=2) + "\n")
     os.replace(tmp, index_path)
