@@ -9,9 +9,9 @@
  * `webgpu` or `wasm`; `window.__tdcn` (see `TestHooks`).
  */
 import {
-  JOINT_COUNT, MAX_BVH_BYTES, TARGET_PRESETS, addAnimationToGltf, copyRetarget, decodeBvhBytes, exportBvh, gltfNodeTracks,
-  height, importBvh, presetRig, restPositions, rigFromGltf,
-  type CanonicalRig, type MappingOverride, type Motion, type Units,
+  JOINT_COUNT, MAX_BVH_BYTES, TARGET_PRESETS, addAnimationToGltf, decodeBvhBytes, exportBvh, gltfNodeTracks,
+  height, importBvh, presetRig, restPositions, retargetMotion, rigFromGltf, writeVrma,
+  type MappingOverride, type Motion, type MotionSource, type Units,
 } from '../src/index.js';
 import { CHARACTER_FILE, CharacterFigure, readCharacterFiles, type CharacterFiles } from './app/character.js';
 import { UnitsSelect } from './app/units-select.js';
@@ -23,9 +23,10 @@ import { MappingPanel } from './app/mapping-panel.js';
 import { MethodSwitch, type Method } from './app/method-switch.js';
 import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
-import { RetargetClient, isAbort } from './app/retarget-client.js';
+import { RememberingRetargeter, RetargetClient, isAbort } from './app/retarget-client.js';
 import { createStage } from './app/scene.js';
-import { PageState, type CharacterTarget, type Current } from './app/state.js';
+import { PageState, type CharacterTarget, type Current, type SourceFile } from './app/state.js';
+import { ClipPicker, FORMAT_LABEL, describeSource, readSource, sourceFileOf } from './app/source-panel.js';
 import { TargetPanel, type Proportions } from './app/target-panel.js';
 import { TrajectoryView, rootTrack, type Track } from './app/trajectory.js';
 import { bindTransport } from './app/transport.js';
@@ -61,12 +62,20 @@ const methods = new MethodSwitch(
   (choice) => { Object.assign(state.view, choice); refreshView(); },
 );
 const cleanBox = $<HTMLInputElement>('#clean-feet');
-cleanBox.addEventListener('change', () => { state.view.cleanFeet = cleanBox.checked; beginAction(); refreshView(); });
+cleanBox.addEventListener('change', () => {
+  state.view.cleanFeet = cleanBox.checked;
+  beginAction();
+  // The results of this source and target run through the pipeline again, with the clean-up (the network's answer is remembered).
+  if (cleanBox.checked) for (const m of state.uncleaned()) void runMethod(state.currentGeneration, m);
+  refreshView();
+});
 /** The page's state (app/state.ts): everything below reads it and changes it there. */
 const state = new PageState({ ...methods.state, cleanFeet: cleanBox.checked });
 const trajectory = new TrajectoryView($('#trajectory'));
 const sourceUnits = new UnitsSelect($('#source-units-row'), 'source-units', 'Source units',
-  (units) => rereadSource({ units }, `Could not read the source in ${units}`));
+  (units) => void rereadSource({ units }, `Could not read the source in ${units}`));
+const clipPicker = new ClipPicker($('#source-clip-row'), 'source-clip',
+  (clip) => void rereadSource({ clip }, `Could not read clip ${state.source?.source.clips[clip] ?? clip + 1}`));
 const targetUnits = new UnitsSelect($('#target-units-row'), 'target-units', 'Target units',
   (units) => rereadTarget({ units }, `Could not read the target in ${units}`));
 const mappingSource = new MappingPanel($('#mapping-source'), 'Source', (c, j) => overrideSource(c, j));
@@ -98,7 +107,7 @@ bindTransport(playback, {
   play: $('#play'), back: $('#step-back'), forward: $('#step-forward'), timeline: $('#timeline'),
   counter: $('#frame-counter'), speed: $('#speed'), loop: $('#loop'),
 });
-bindFilePicker($<HTMLInputElement>('#bvh-input'), (files) => void loadFiles(files, 'source'));
+bindFilePicker($<HTMLInputElement>('#source-input'), (files) => void loadFiles(files, 'source'));
 installFileDrop({
   defaultZone: 'source',
   zones: [{ name: 'target', element: $('#target-panel') }],
@@ -107,6 +116,7 @@ installFileDrop({
 });
 $('#export-bvh').addEventListener('click', () => exportCurrent());
 $('#export-gltf').addEventListener('click', () => exportCharacter());
+$('#export-vrma').addEventListener('click', () => exportVrma());
 $('#reframe').addEventListener('click', () => viewer?.reframe());
 const followBox = $<HTMLInputElement>('#follow');
 followBox.addEventListener('change', () => { if (viewer) viewer.follow = followBox.checked; });
@@ -119,6 +129,7 @@ function setState(): void {
   document.body.dataset.state = state.pageState();
   const result = state.result();
   $<HTMLButtonElement>('#export-bvh').disabled = !result;
+  $<HTMLButtonElement>('#export-vrma').disabled = !result;
   $<HTMLButtonElement>('#export-gltf').disabled = !result || state.target?.kind !== 'character';
 }
 
@@ -135,15 +146,7 @@ function beginAction(): void {
   banner.clear();
 }
 
-/** `state.current()`, with a failed clean-up reported and the switch turned off (the plain results are shown). */
-function current(): Current {
-  const c = state.current();
-  if ('cleanError' in c) {
-    cleanBox.checked = false;
-    fail('Could not clean up the feet', c.cleanError);
-  }
-  return c;
-}
+const current = (): Current => state.current();
 
 function guard(title: string, fn: () => void): void {
   try { beginAction(); fn(); } catch (e) { fail(title, e); }
@@ -157,7 +160,7 @@ function showWarnings(el: HTMLElement, warnings: readonly string[]): void {
   el.textContent = warnings.map((w) => `⚠ ${w}`).join('\n');
 }
 
-/** The text of a dropped or opened file: UTF-8 or UTF-16, refused at once above the size limit. */
+/** The text of a BVH target file: UTF-8 or UTF-16, refused at once above the size limit. */
 async function fileText(file: File): Promise<string> {
   if (file.size > MAX_BVH_BYTES) {
     throw new Error(`${file.name}: the file is ${(file.size / 2 ** 20).toFixed(0)} MiB, above the limit of ` +
@@ -166,23 +169,29 @@ async function fileText(file: File): Promise<string> {
   return decodeBvhBytes(new Uint8Array(await file.arrayBuffer()));
 }
 
-function setSourceText(text: string, fileName: string, override: MappingOverride = {}, units?: Units): void {
-  const imported = importBvh(text, { fileName, mappingOverride: override, units });
-  if (imported.clip.frameCount < 1) throw new Error(`${fileName}: the file has no frames`);
-  const source = state.setSource(imported, text, override, units);
-  viewer?.setSource(source.posed);
+/** A source read by the library (`importMotion`, any format): it plays, its panel shows it, and it is retargeted. */
+function setSource(source: MotionSource, file: SourceFile, override: MappingOverride = {}, units?: Units): void {
+  const s = state.setSource(source, file, override, units);
+  viewer?.setSource(s.posed);
   viewer?.setRetargeted(null);
   viewer?.setGhost(null);
-  playback.setClip(imported.clip.frameCount, imported.clip.fps);
+  playback.setClip(source.clip.frameCount, source.clip.fps);
   playback.play();
-  $('#source-name').textContent = fileName;
-  $('#source-info').textContent =
-    `${imported.clip.frameCount} frames · ${round(imported.clip.fps)} fps · ${(imported.clip.frameCount / imported.clip.fps).toFixed(1)} s · ` +
-    `${imported.bvh.joints.length} joints`;
-  sourceUnits.show(imported.unitsChoice, height(imported.clip.skeleton));
-  showWarnings($('#source-warnings'), imported.warnings);
-  renderSourceMapping();
+  $('#source-name').textContent = file.fileName;
+  $('#source-info').textContent = describeSource(source);
+  renderSourcePanel();
   retargetNow();
+}
+
+/** The source's units (detected, declared by the file or chosen), clip picker, warnings and mapping. */
+function renderSourcePanel(): void {
+  const s = state.source;
+  if (!s) return;
+  const { source, units } = s;
+  sourceUnits.show(source.unitsChoice, height(source.clip.skeleton), source.format !== 'bvh' && units === undefined ? FORMAT_LABEL[source.format] : undefined);
+  clipPicker.show(source.clips, source.clipIndex);
+  showWarnings($('#source-warnings'), source.warnings);
+  renderSourceMapping();
 }
 
 function setPresetTarget(name: string): void {
@@ -202,21 +211,26 @@ function setTargetText(text: string, fileName: string, override: MappingOverride
 }
 
 async function loadFiles(files: File[], zone: 'source' | 'target'): Promise<void> {
-  // A character (with a .gltf's files) goes to the target wherever it is dropped.
-  const character = files.some((f) => CHARACTER_FILE.test(f.name));
-  if (zone === 'source' && files.length >= 2) {
-    const bvh = files.filter((f) => /\.bvh$/i.test(f.name));
-    if (character) {
-      if (bvh.length) await loadBvhFile(bvh[0], 'source');
-      await loadTargetFiles(files.filter((f) => !/\.bvh$/i.test(f.name)));
-      return;
-    }
-    await loadBvhFile(files[0], 'source');
+  if (zone === 'target') return loadTargetFiles(files);
+  // Two files dropped at once (not a .gltf with its files): the first is the source, the second the target.
+  if (files.length >= 2 && !files.some((f) => /\.gltf$/i.test(f.name))) {
+    await loadSourceFiles([files[0]]);
     await loadTargetFiles([files[1]]);
     return;
   }
-  if (zone === 'target' || character) await loadTargetFiles(files);
-  else await loadBvhFile(files[0], 'source');
+  await loadSourceFiles(files);
+}
+
+/** Motion files as the source, read by content; one that cannot be read is named, and the previous source plays on. */
+async function loadSourceFiles(files: File[]): Promise<void> {
+  beginAction();
+  const name = (files.find((f) => /\.gltf$/i.test(f.name)) ?? files[0]).name;
+  try {
+    const file = await sourceFileOf(files);
+    setSource(await readSource(file, { override: {} }), file);
+  } catch (e) {
+    fail(`Could not load ${name} as the source`, e);
+  }
 }
 
 /** The target panel's current choice back in the select after a failed load (the previous target stays). */
@@ -226,7 +240,7 @@ function reselectTarget(): void {
 }
 
 async function loadTargetFiles(files: File[]): Promise<void> {
-  if (!files.some((f) => CHARACTER_FILE.test(f.name))) return loadBvhFile(files[0], 'target');
+  if (!files.some((f) => CHARACTER_FILE.test(f.name))) return loadBvhTarget(files[0]);
   beginAction();
   const name = files.find((f) => CHARACTER_FILE.test(f.name))!.name;
   try {
@@ -251,35 +265,35 @@ async function setCharacterTarget(files: CharacterFiles, override: MappingOverri
   retargetNow();
 }
 
-/** A BVH file as the source or the target; one that cannot be read is named and the previous one stays. */
-async function loadBvhFile(file: File, role: 'source' | 'target'): Promise<void> {
+/** A BVH file as the target; one that cannot be read is named and the previous target stays. */
+async function loadBvhTarget(file: File): Promise<void> {
   beginAction();
   try {
-    const text = await fileText(file);
-    if (role === 'source') setSourceText(text, file.name);
-    else setTargetText(text, file.name);
+    setTargetText(await fileText(file), file.name);
   } catch (e) {
-    fail(`Could not load ${file.name} as the ${role}`, e);
-    if (role === 'target') reselectTarget();
+    fail(`Could not load ${file.name} as the target`, e);
+    reselectTarget();
   }
 }
 
-/** Read the source file again with another mapping or other units, keeping the playback position. */
-function rereadSource(change: { override?: MappingOverride; units?: Units }, title: string): void {
-  const source = state.source;
-  if (!source) return;
-  const { text, imported } = source;
+/** Read the source file again with another mapping, other units or another clip, keeping the playback position. */
+async function rereadSource(change: { override?: MappingOverride; units?: Units; clip?: number }, title: string): Promise<void> {
+  const s = state.source;
+  if (!s) return;
   beginAction();
+  const keepFrame = playback.frame, wasPlaying = playback.playing;
+  const override = change.override ?? s.override;
+  const units = 'units' in change ? change.units : s.units;
+  const clip = change.clip ?? s.source.clipIndex;
   try {
-    const keepFrame = playback.frame, wasPlaying = playback.playing;
-    setSourceText(text, imported.fileName, change.override ?? source.override, 'units' in change ? change.units : source.units);
+    const source = await readSource(s.file, { override, units, clip });
+    setSource(source, s.file, override, units);
+    if (clip !== s.source.clipIndex) return; // another clip starts from its beginning
     playback.seek(keepFrame);
     if (!wasPlaying) playback.pause();
   } catch (e) {
     fail(title, e);
-    renderSourceMapping();
-    const now = state.source!;
-    sourceUnits.show(now.imported.unitsChoice, height(now.imported.clip.skeleton));
+    renderSourcePanel();
   }
 }
 
@@ -300,8 +314,8 @@ function rereadTarget(change: { override?: MappingOverride; units?: Units }, tit
 function overrideSource(canonical: string, fileJoint: string | null): void {
   const source = state.source;
   if (!source) return;
-  rereadSource({ override: { ...source.override, [canonical]: fileJoint } },
-    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${source.imported.fileName}`);
+  void rereadSource({ override: { ...source.override, [canonical]: fileJoint } },
+    `Could not map ${canonical} to ${fileJoint ?? 'a virtual joint'} in ${source.file.fileName}`);
 }
 
 function overrideTarget(canonical: string, fileJoint: string | null): void {
@@ -335,33 +349,47 @@ function retargetNow(): void {
   const { source, target } = state;
   if (!source || !target) { setState(); return; }
   const gen = state.startRetarget();
-  const rig = state.targetRig!;
   targetPanel.setSlidersEnabled(target.kind !== 'character',
     'Proportion sliders are off for a character: its mesh is bound to its own bone lengths. Use them with a preset or a BVH target.');
   renderTargetMapping();
   renderTargetInfo();
-  state.setCopy(copyRetarget(source.imported.clip, rig.skeleton));
-  if (state.model !== 'failed') void runTdcn(gen, source.imported.clip, rig);
+  void runMethod(gen, 'copy');
+  if (state.model !== 'failed') void runMethod(gen, 'tdcn');
   refreshView();
 }
 
-async function runTdcn(gen: number, clip: Motion, rig: CanonicalRig): Promise<void> {
-  status.running();
+/**
+ * One method on the current source and target through the library's pipeline (`retargetMotion`, the CLI's
+ * and the evaluation's too), with the clean-up while "Clean feet" is on; the network runs in the worker.
+ * A clean-up that fails turns "Clean feet" off, says why, and the plain result is made instead.
+ */
+async function runMethod(gen: number, method: Method): Promise<void> {
+  const source = state.source!.source, rig = state.targetRig!;
+  const clean = state.view.cleanFeet;
+  if (method === 'tdcn') status.running();
   try {
-    await modelReady;
-    if (!state.isCurrent(gen)) return;
-    const r = await client.retarget(clip, rig.skeleton, {
-      windowSize: WINDOW,
+    if (method === 'tdcn') {
+      await modelReady;
+      if (!state.isCurrent(gen)) return;
+    }
+    const r = await retargetMotion(source, rig, {
+      method, retargeter: network, cleanFeet: clean, contacts: state.contactsOf(source.clip), window: WINDOW,
       onProgress: (done, total) => { if (state.isCurrent(gen)) status.progress(done, total); },
     });
-    if (!state.setTdcn(gen, r)) return;
-    status.done(r.backend, r.ms, r.motion.frameCount);
+    if (!state.setResult(gen, r)) return;
+    if (r.backend) status.done(r.backend, r.ms, r.motion.frameCount);
     refreshView();
   } catch (e) {
     if (isAbort(e) || !state.isCurrent(gen)) return;
-    if (state.model === 'failed') return;
-    status.idle('inference failed');
-    fail('Retargeting with the network failed', e);
+    if (method === 'tdcn' && state.model === 'failed') return;
+    if (clean && state.view.cleanFeet) {
+      state.view.cleanFeet = cleanBox.checked = false;
+      fail('Could not clean up the feet', e);
+      void runMethod(gen, method);
+      return;
+    }
+    if (method === 'tdcn') status.idle('inference failed');
+    fail(method === 'tdcn' ? 'Retargeting with the network failed' : 'Could not retarget', e);
   }
 }
 
@@ -384,7 +412,7 @@ function refreshView(): void {
   const entries: LegendEntry[] = [];
   if (source) {
     const cleanNote = c.feetCleaned ? ' · feet cleaned' : '';
-    entries.push({ color: css(COLORS.source), label: 'Source', detail: source.imported.fileName });
+    entries.push({ color: css(COLORS.source), label: 'Source', detail: sourceLabel(source.source) });
     entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[c.method]}${cleanNote}`, detail: c.result ? targetLabel : 'working…' });
     if (c.ghost) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[c.otherMethod]}`, detail: targetLabel, ghost: true });
   }
@@ -414,11 +442,16 @@ function playOnCharacter(t: CharacterTarget, motion: Motion): void {
 
 function renderSourceMapping(): void {
   if (!state.source) return;
-  const { imported, override } = state.source;
+  const { source, override } = state.source;
   mappingSource.render({
-    title: imported.fileName, report: imported.rig.report,
-    fileJoints: imported.bvh.joints.map((j) => j.name), overrides: override, editable: true,
+    title: sourceLabel(source), report: source.rig.report,
+    fileJoints: source.fileMotion.skeleton.names, overrides: override, editable: true,
   });
+}
+
+/** The source's file name, with the clip's name for a file of several. */
+function sourceLabel(s: MotionSource): string {
+  return s.clips.length > 1 ? `${s.fileName} · ${s.clips[s.clipIndex]}` : s.fileName;
 }
 
 function renderTargetMapping(): void {
@@ -478,7 +511,7 @@ function exportCurrent(): void {
   try {
     const text = exportBvh(c.shown.motion, targetRig);
     const targetName = slug(targetRig.name.replace(/^preset:/, ''));
-    downloadText(`${baseName(source.imported.fileName)}_to_${targetName}_${exportSuffix(c)}.bvh`, text, 'application/octet-stream');
+    downloadText(`${baseName(source.file.fileName)}_to_${targetName}_${exportSuffix(c)}.bvh`, text, 'application/octet-stream');
   } catch (e) {
     fail('Could not export the BVH', e);
   }
@@ -490,11 +523,24 @@ function exportCharacter(): void {
   const { source, target: t } = state;
   if (!source || !c.shown || t?.kind !== 'character') return;
   try {
-    const name = `${baseName(source.imported.fileName)}_${exportSuffix(c)}`;
+    const name = `${baseName(source.file.fileName)}_${exportSuffix(c)}`;
     const glb = addAnimationToGltf(t.files.bytes, c.shown.motion, t.rig, { resources: t.files.resources, name, fileName: t.fileName });
-    downloadBytes(`${baseName(source.imported.fileName)}_on_${slug(baseName(t.fileName))}_${exportSuffix(c)}.glb`, glb, 'model/gltf-binary');
+    downloadBytes(`${baseName(source.file.fileName)}_on_${slug(baseName(t.fileName))}_${exportSuffix(c)}.glb`, glb, 'model/gltf-binary');
   } catch (e) {
     fail('Could not export the glTF', e);
+  }
+}
+
+/** The motion on screen on the target's canonical skeleton as a VRM Animation (any target): `<source>-<target>.vrma`. */
+function exportVrma(): void {
+  const c = current();
+  const { source, targetRig } = state;
+  if (!source || !targetRig || !c.shown) return;
+  try {
+    const name = `${baseName(source.file.fileName)}-${slug(baseName(targetRig.name.replace(/^preset:/, '')))}`;
+    downloadBytes(`${name}.vrma`, writeVrma(c.shown.motion, targetRig, { name, fileName: `${name}.vrma` }), 'model/gltf-binary');
+  } catch (e) {
+    fail('Could not export the VRM Animation', e);
   }
 }
 
@@ -506,8 +552,8 @@ export interface TestHooks {
     positions: number[]; frameCount: number; jointCount: number; method: Method; backend: Backend | 'none'; ms: number;
     source: string; target: string; targetOffsets: number[]; feetCleaned: boolean;
   } | null;
-  /** The source clip's file name and frame count. */
-  source(): { fileName: string; frameCount: number } | null;
+  /** The source's file name, frame count, format, the file's clips and the one read. */
+  source(): { fileName: string; frameCount: number; format: string; clips: string[]; clipIndex: number } | null;
   renderer(): 'webgpu' | 'webgl2' | null;
   /**
    * The skinned character on screen (null for a preset or BVH target): its file, mesh count, the canonical
@@ -529,13 +575,16 @@ window.__tdcn = {
     if (!r || !v || !source || !targetRig) return null;
     return {
       positions: Array.from(v.posed.positions), frameCount: v.posed.frameCount, jointCount: v.posed.skeleton.names.length,
-      method: c.method, backend: r.backend ?? 'none', ms: r.ms ?? 0, source: source.imported.fileName, target: targetRig.name,
+      method: c.method, backend: r.backend ?? 'none', ms: r.ms ?? 0, source: source.file.fileName, target: targetRig.name,
       targetOffsets: Array.from(r.motion.skeleton.offsets), feetCleaned: c.feetCleaned,
     };
   },
   source() {
     const s = state.source;
-    return s ? { fileName: s.imported.fileName, frameCount: s.imported.clip.frameCount } : null;
+    return s ? {
+      fileName: s.file.fileName, frameCount: s.source.clip.frameCount, format: s.source.format,
+      clips: [...s.source.clips], clipIndex: s.source.clipIndex,
+    } : null;
   },
   renderer() { return stageBackend; },
   character() {
@@ -557,6 +606,8 @@ window.__tdcn = {
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
 const client = new RetargetClient(new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' }));
+/** What `retargetMotion` runs the network with: the worker, its answers remembered per clip and target. */
+const network = new RememberingRetargeter(client);
 let modelReady: Promise<void> = loadModel(MODEL_URL);
 
 /** (Re)load the model bundle at `url` in the worker; the loaded clips and target stay, the network result is redone. */
@@ -591,6 +642,7 @@ const modelSelect = $<HTMLSelectElement>('#model-select');
 modelSelect.addEventListener('change', () => {
   status.loadingModel('loading model…');
   state.dropTdcn();
+  network.clear();
   modelReady = loadModel(new URL(modelSelect.value, document.baseURI).href);
   modelReady.then(() => retargetNow(), () => undefined);
 });
@@ -618,16 +670,13 @@ async function start(): Promise<void> {
   try {
     const res = await fetch(SAMPLE_URL);
     if (!res.ok) throw new Error(`HTTP ${res.status} for ${SAMPLE_URL}`);
-    const name = decodeURIComponent(new URL(SAMPLE_URL).pathname.split('/').pop() || 'sample.bvh');
-    setSourceText(await res.text(), name);
+    const fileName = decodeURIComponent(new URL(SAMPLE_URL).pathname.split('/').pop() || 'sample.bvh');
+    const file = { fileName, bytes: new Uint8Array(await res.arrayBuffer()), resources: {} };
+    setSource(await readSource(file, { override: {} }), file);
   } catch (e) {
     fail('Could not load the sample clip', e);
   }
   await stageReady;
-}
-
-function round(x: number): string {
-  return Math.abs(x - Math.round(x)) < 0.01 ? String(Math.round(x)) : x.toFixed(2);
 }
 
 void start();

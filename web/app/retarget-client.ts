@@ -126,3 +126,31 @@ function abortError(): Error {
 export function isAbort(e: unknown): boolean {
   return e instanceof Error && e.name === 'AbortError';
 }
+
+/**
+ * The network's answers remembered per source clip and target skeleton (by identity), for `retargetMotion`:
+ * the page runs the pipeline again when "Clean feet" is turned on, and the network's part of that run is the
+ * answer it already has (or the request still running), not a second inference. A failed or cancelled
+ * request is forgotten. `clear()` when the model changes.
+ */
+export class RememberingRetargeter {
+  private answers = new WeakMap<Motion, WeakMap<Skeleton, Promise<RetargetResult>>>();
+
+  constructor(private readonly client: RetargetClient) {}
+
+  retarget(source: Motion, target: Skeleton, options: RetargetOptions = {}): Promise<RetargetResult> {
+    let byTarget = this.answers.get(source);
+    if (!byTarget) { byTarget = new WeakMap(); this.answers.set(source, byTarget); }
+    const known = byTarget.get(target);
+    if (known) return known;
+    const answer = this.client.retarget(source, target, options);
+    byTarget.set(target, answer);
+    answer.catch(() => { if (byTarget.get(target) === answer) byTarget.delete(target); });
+    return answer;
+  }
+
+  /** Forget every answer (another model). */
+  clear(): void {
+    this.answers = new WeakMap();
+  }
+}

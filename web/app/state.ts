@@ -1,31 +1,39 @@
 /**
- * The page's state, in one place: the source clip, the target (a preset, a BVH file or a character, and the
- * files dropped so far), the proportion factors, the view choices (method, show both, clean feet), the model's
- * state, the error flag and the results of the current source and target. `current()` is the one
- * derivation of what the page shows and exports: the result of the method on screen, its ghost, both cleaned
- * while "Clean feet" is on. main.ts changes the state on user actions and draws from `current()`.
+ * The page's state, in one place: the motion source (the library's format-neutral `MotionSource`, read by
+ * `importMotion` from a BVH, FBX, glTF/GLB or VRMA file, with the file's bytes to read it again), the target (a
+ * preset, a BVH file or a character, and the files dropped so far), the proportion factors, the view choices
+ * (method, show both, clean feet), the model's state, the error flag and the results of the current source and
+ * target. Every result is what the library's `retargetMotion` returned for one method (its raw motion, and the
+ * cleaned one when it ran with the clean-up). `current()` is the one derivation of what the page shows and
+ * exports: the result of the method on screen, its ghost, both cleaned while "Clean feet" is on. main.ts
+ * changes the state on user actions and draws from `current()`.
  *
  * ```ts
  * const state = new PageState({ method: 'tdcn', showBoth: false, cleanFeet: false });
- * state.setSource(imported, text, {});
+ * state.setSource(await importMotion(bytes, { fileName }), { fileName, bytes, resources: {} }, {});
  * const gen = state.startRetarget();              // the target's rig for this generation
- * state.setCopy(copyRetarget(clip, state.targetRig!.skeleton));
- * state.setTdcn(gen, r);                          // false when a newer source or target came since
+ * state.setResult(gen, await retargetMotion(state.source!.source, state.targetRig!, { method: 'copy' }));
  * const { result, shown, ghost } = state.current();
  * ```
  */
 import {
-  cleanFeet, motionPositions, scaleRig, sourceFootContacts,
-  type CanonicalRig, type ImportedClip, type MappingOverride, type Motion, type SourceFootContacts, type Units,
+  motionPositions, scaleRig,
+  type CanonicalRig, type ImportedClip, type MappingOverride, type Method, type Motion, type MotionSource,
+  type RetargetMotionResult, type SourceFootContacts, type Units,
 } from '../../src/index.js';
 import type { CharacterFiles, CharacterFigure } from './character.js';
-import type { Method } from './method-switch.js';
 import type { Backend } from './protocol.js';
 import { NEUTRAL_PROPORTIONS, isNeutral, type Proportions } from './target-panel.js';
 import type { PosedClip } from './viewer.js';
 
-/** The source file as read; `units`: chosen by the user, undefined = detected. */
-export interface SourceState { imported: ImportedClip; text: string; override: MappingOverride; units?: Units; posed: PosedClip }
+/** The bytes of the source file (and of a .gltf's buffers and images, by name), to read it again. */
+export interface SourceFile { fileName: string; bytes: Uint8Array; resources: Record<string, Uint8Array> }
+
+/**
+ * The source as read: the library's `MotionSource`, the file, the manual mapping, and `units` chosen by the
+ * user (undefined: detected for BVH, as the file declares for FBX and glTF). The clip read is `source.clipIndex`.
+ */
+export interface SourceState { source: MotionSource; file: SourceFile; override: MappingOverride; units?: Units; posed: PosedClip }
 
 export type TargetBase =
   | { kind: 'preset'; name: string; rig: CanonicalRig }
@@ -36,8 +44,11 @@ export type CharacterTarget = Extract<TargetBase, { kind: 'character' }>;
 
 /** A motion with its world positions, as the viewer draws it. */
 export interface Shown { motion: Motion; posed: PosedClip }
-/** A retarget's output; `cleaned` is its clean-feet version, made the first time "Clean feet" shows it. */
-export interface Result extends Shown { backend?: Backend; ms?: number; cleaned?: Shown }
+/**
+ * One method's `retargetMotion` output for the current source and target: the raw motion (drawn as `Shown`),
+ * and `cleaned`, its clean-feet version, once a run with the clean-up made it.
+ */
+export interface Result extends Shown { method: Method; backend?: Backend; ms?: number; cleaned?: Shown }
 
 export interface ViewChoice { method: Method; showBoth: boolean; cleanFeet: boolean }
 export type ModelState = 'loading' | 'ready' | 'failed';
@@ -48,7 +59,10 @@ export interface Current {
   otherMethod: Method;
   /** The shown method's result for this source and target; null while it is being made. */
   result: Result | null;
-  /** What is drawn, followed in the top view and exported: `result`, or its clean-feet version. */
+  /**
+   * What is drawn, followed in the top view and exported: `result`, or its clean-feet version while "Clean
+   * feet" is on (null while that is being made).
+   */
   shown: Shown | null;
   /** The other method's output drawn as a ghost: with "Show both" and both results only (cleaned alike). */
   ghost: Shown | null;
@@ -56,8 +70,6 @@ export interface Current {
   tdcn: Result | null;
   /** Whether `shown` and `ghost` are the clean-feet versions. */
   feetCleaned: boolean;
-  /** Set when the clean-up failed this time: "Clean feet" is now off and the plain results are shown. */
-  cleanError?: unknown;
 }
 
 /** A motion with its world positions `[F, J, 3]` (cm). */
@@ -77,22 +89,20 @@ export class PageState {
   /** The last action failed (the banner says why) until the next one begins. */
   failed = false;
 
-  private copyResult: Result | null = null;
-  private tdcnResult: Result | null = null;
+  /** Each method's result, with the generation it was made for. */
+  private readonly results = new Map<Method, { gen: number; result: Result }>();
   /** Bumped whenever the source or the target changes; results of older generations are dropped. */
   private generation = 0;
-  private tdcnGeneration = -1;
-  /** The source's foot contacts, positions and floor, computed once per source clip (cleanFeet's input). */
+  /** The source clip's foot contacts, from the first run with the clean-up (given to the next runs). */
   private readonly contacts = new WeakMap<Motion, SourceFootContacts>();
 
   constructor(public view: ViewChoice) {}
 
-  /** A new source clip: the results of the previous one are dropped. */
-  setSource(imported: ImportedClip, text: string, override: MappingOverride, units?: Units): SourceState {
-    this.source = { imported, text, override, units, posed: posed(imported.clip).posed };
+  /** A new source: the results of the previous one are dropped. */
+  setSource(source: MotionSource, file: SourceFile, override: MappingOverride, units?: Units): SourceState {
+    this.source = { source, file, override, units, posed: posed(source.clip).posed };
     this.generation++;
-    this.tdcnResult = null;
-    this.copyResult = null;
+    this.results.clear();
     return this.source;
   }
 
@@ -117,17 +127,23 @@ export class PageState {
     return gen;
   }
 
-  /** The copy's result for the current generation (made at once, with the generation). */
-  setCopy(motion: Motion): void {
-    this.copyResult = posed(motion);
+  /**
+   * What `retargetMotion` made for generation `gen` (either method, with or without the clean-up); false (and
+   * dropped) when a newer source or target came since. A run with the clean-up keeps its source contacts.
+   */
+  setResult(gen: number, r: RetargetMotionResult): boolean {
+    if (!this.isCurrent(gen)) return false;
+    const result: Result = {
+      ...posed(r.raw), method: r.method, backend: r.backend, ms: r.ms, cleaned: r.contacts ? posed(r.motion) : undefined,
+    };
+    if (r.contacts && this.source) this.contacts.set(this.source.source.clip, r.contacts);
+    this.results.set(r.method, { gen, result });
+    return true;
   }
 
-  /** The network's answer for generation `gen`; false (and dropped) when a newer source or target came since. */
-  setTdcn(gen: number, r: { motion: Motion; backend: Backend; ms: number }): boolean {
-    if (!this.isCurrent(gen)) return false;
-    this.tdcnResult = { ...posed(r.motion), backend: r.backend, ms: r.ms };
-    this.tdcnGeneration = gen;
-    return true;
+  /** The source clip's foot contacts when a run with the clean-up computed them (for `retargetMotion`'s `contacts`). */
+  contactsOf(clip: Motion): SourceFootContacts | undefined {
+    return this.contacts.get(clip);
   }
 
   /** Whether `gen` is still the current source and target (a running inference for an older one is moot). */
@@ -135,14 +151,24 @@ export class PageState {
     return gen === this.generation;
   }
 
-  /** Another model: its result is to be made again. */
-  dropTdcn(): void {
-    this.tdcnResult = null;
+  /** The current generation (for a run that adds the clean-up to this source and target's results). */
+  get currentGeneration(): number {
+    return this.generation;
   }
 
-  /** `loading`, `ready` (the source retargeted by the method on screen) or `error` (document.body.dataset.state). */
+  /** Another model: its result is to be made again. */
+  dropTdcn(): void {
+    this.results.delete('tdcn');
+  }
+
+  /** The methods whose result for this source and target has no clean-feet version yet (to run with the clean-up). */
+  uncleaned(): Method[] {
+    return [...this.results.entries()].filter(([, v]) => v.gen === this.generation && !v.result.cleaned).map(([m]) => m);
+  }
+
+  /** `loading`, `ready` (the source retargeted by the method on screen, as shown) or `error` (document.body.dataset.state). */
   pageState(): 'loading' | 'ready' | 'error' {
-    return this.failed ? 'error' : this.source && this.result() ? 'ready' : 'loading';
+    return this.failed ? 'error' : this.source && this.current().shown ? 'ready' : 'loading';
   }
 
   /** The shown method's result, as made (no clean-up): what {@link current} starts from. */
@@ -151,41 +177,21 @@ export class PageState {
   }
 
   private resultOf(method: Method): Result | null {
-    if (method === 'copy') return this.copyResult;
-    return this.tdcnGeneration === this.generation ? this.tdcnResult : null;
-  }
-
-  /** The clean-feet version of a result, made once; throws what cleanFeet throws. */
-  private cleaned(r: Result, clip: Motion): Shown {
-    if (!r.cleaned) {
-      let c = this.contacts.get(clip);
-      if (!c) { c = sourceFootContacts(clip); this.contacts.set(clip, c); }
-      r.cleaned = posed(cleanFeet(r.motion, c));
-    }
-    return r.cleaned;
+    const r = this.results.get(method);
+    return r && r.gen === this.generation ? r.result : null;
   }
 
   /**
-   * What the page shows and exports now: the shown method's result and the other's as a ghost, both cleaned
-   * while "Clean feet" is on. A clean-up that fails turns "Clean feet" off (`cleanError` says why) and the
-   * plain results are shown.
+   * What the page shows and exports now: the shown method's result and the other's as a ghost, both their
+   * clean-feet versions while "Clean feet" is on (none until a run with the clean-up made them).
    */
   current(): Current {
-    const { method, showBoth } = this.view;
+    const { method, showBoth, cleanFeet } = this.view;
     const otherMethod: Method = method === 'tdcn' ? 'copy' : 'tdcn';
     const result = this.result(), other = this.resultOf(otherMethod);
-    const withGhost = showBoth && result && other ? other : null;
-    const base = { method, otherMethod, result, tdcn: this.resultOf('tdcn') };
-    const plain: Current = { ...base, shown: result, ghost: withGhost, feetCleaned: false };
-    if (!this.view.cleanFeet || !this.source) return plain;
-    const clip = this.source.imported.clip;
-    try {
-      return {
-        ...base, shown: result && this.cleaned(result, clip), ghost: withGhost && this.cleaned(withGhost, clip), feetCleaned: true,
-      };
-    } catch (e) {
-      this.view.cleanFeet = false;
-      return { ...plain, cleanError: e };
-    }
+    const look = (r: Result | null): Shown | null => (r && cleanFeet ? r.cleaned ?? null : r);
+    const shown = look(result);
+    const ghost = showBoth && shown ? look(other) : null;
+    return { method, otherMethod, result, shown, ghost, tdcn: this.resultOf('tdcn'), feetCleaned: cleanFeet && !!shown };
   }
 }

@@ -1,7 +1,8 @@
 /**
- * The units of a BVH file, shown where the user decides: a selector with the units in use and a note saying
- * whether they were detected from the rig's size (which assumes a human-sized figure) or chosen. Changing it
- * reports the new units; the page re-reads the file with them and redoes the retarget.
+ * The units of a motion file, shown where the user decides: a selector with the units in use and a note saying
+ * whether they were detected from the rig's size (BVH; which assumes a human-sized figure), declared by the
+ * file (FBX, glTF, VRMA) or chosen. Changing it reports the new units; the page re-reads the file with them
+ * and redoes the retarget.
  */
 import type { Units, UnitsChoice } from '../../src/index.js';
 
@@ -33,15 +34,23 @@ export class UnitsSelect {
     this.select.addEventListener('change', () => onChange(this.select.value as Units));
   }
 
-  /** Show the units a file was read in and how they were chosen. */
-  show(choice: UnitsChoice, heightCm: number): void {
+  /**
+   * Show the units a file was read in and how they were chosen.
+   * @param declaredBy the format whose file declared these units (FBX, glTF), when the user did not choose them
+   */
+  show(choice: UnitsChoice, heightCm: number, declaredBy?: string): void {
     this.wrap.hidden = false;
     this.select.value = choice.units;
+    const how = choice.detected ? 'detected' : declaredBy ? 'declared' : 'chosen';
     this.wrap.dataset.detected = String(choice.detected);
-    this.note.textContent = `${choice.detected ? 'detected from the rig\'s size' : 'chosen'} · height ${Math.round(heightCm)} cm`;
-    this.note.title = choice.detected
-      ? `${choice.reason}. Detection assumes a human-sized figure: change it for a child, a toy or a giant.`
-      : 'Chosen here; the detected units are used again when the file is loaded anew.';
+    this.wrap.dataset.units = how;
+    const said = { detected: 'detected from the rig\'s size', declared: `declared by the ${declaredBy} file`, chosen: 'chosen' }[how];
+    this.note.textContent = `${said} · height ${Math.round(heightCm)} cm`;
+    this.note.title = {
+      detected: `${choice.reason}. Detection assumes a human-sized figure: change it for a child, a toy or a giant.`,
+      declared: `${choice.reason}. Change it if the file is wrong about its own units.`,
+      chosen: 'Chosen here; the file\'s own (detected or declared) units are used again when the file is loaded anew.',
+    }[how];
   }
 
   /** No file (a preset target): nothing to choose. */
