@@ -85,4 +85,7 @@ export {
 // Characters: skinned glTF / GLB / VRM as targets, and the retargeted animation written back.
 export { GltfError, readGltf, writeGlb, isGlb, type GltfDocument, type GltfJson } from './gltf/container.js';
 export { rigFromGltf, type GltfRigOptions } from './gltf/rig.js';
+export { readGltfMotion } from './gltf/motion.js';
+export { readVrmaMotion } from './vrma/read.js';
+export { writeVrma } from './vrma/write.js';
 export { addAnimationToGltf, gltfNodeTracks, type AddAnimationOptions, type GltfNodeTrack } from './gltf/animation.js';

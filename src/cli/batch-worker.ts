@@ -3,7 +3,7 @@
  * the main thread sends, one message each, and answers with what it did (never throws: a bad file is a reply).
  */
 import { parentPort, workerData } from 'node:worker_threads';
-import { createRetargeter, loadBundle, retargetMotion, addAnimationToGltf, exportBvh, type NetworkRetargeter } from '../index.js';
+import { createRetargeter, loadBundle, retargetMotion, addAnimationToGltf, exportBvh, writeVrma, type NetworkRetargeter } from '../index.js';
 import { load, named, targetRig, writeAtomic } from './main.js';
 import type { BatchJob, BatchReply, BatchSetup } from './batch.js';
 
@@ -24,7 +24,7 @@ async function start(): Promise<(job: BatchJob) => Promise<BatchReply>> {
       const name = job.source.split(/[\\/]/).pop()!.replace(/\.[^.]+$/, '');
       const data = setup.format === 'glb'
         ? addAnimationToGltf(target.character!.bytes, motion, target.rig, { resources: target.character!.resources, name })
-        : setup.format === 'vrma' ? (() => { throw new Error('VRMA writing lands with its branch'); })() : exportBvh(motion, target.rig);
+        : setup.format === 'vrma' ? writeVrma(motion, target.rig, { name, fileName: job.out }) : exportBvh(motion, target.rig);
       writeAtomic(job.out, data);
       return { id: job.id, ok: true, frames: motion.frameCount, ms: performance.now() - t0, warnings: src.warnings };
     } catch (e) {

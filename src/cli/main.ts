@@ -26,7 +26,7 @@ import { cmdBatch } from './batch.js';
 import {
   BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
   addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
-  motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, rigFromGltf, sniffFormat,
+  motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, rigFromGltf, sniffFormat, writeVrma,
   type CanonicalRig, type Method, type MotionSource, type NetworkRetargeter, type Units, type UnitsChoice,
 } from '../index.js';
 
@@ -437,8 +437,6 @@ export async function targetRig(spec: string, units?: Units, mappingOverride?: R
   });
 }
 
-const vrmaPending = (): never => { throw new FileError('VRMA writing lands with its branch'); };
-
 /** The output format `-o` asks for, by its extension. */
 function outputFormat(out: string): 'bvh' | 'glb' | 'vrma' {
   if (/\.glb$/i.test(out)) return 'glb';
@@ -509,7 +507,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const name = stem(sourcePath);
   const data = about(out, () => (format === 'glb'
     ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name })
-    : format === 'vrma' ? vrmaPending() : exportBvh(motion, rig)));
+    : format === 'vrma' ? writeVrma(motion, rig, { name, fileName: out }) : exportBvh(motion, rig)));
   writeAtomic(out, data);
   if (!values.quiet) {
     process.stderr.write(`wrote ${out} (${motion.frameCount} frames, ${method}${values['clean-feet'] ? ', feet cleaned' : ''}, target ${rig.name})\n`);

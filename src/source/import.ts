@@ -10,6 +10,8 @@ import type { MappingOverride } from '../skeleton/mapping.js';
 import { sniffFormat } from './sniff.js';
 import { sourceFromRead } from './finish.js';
 import { readBvhMotion } from '../io.js';
+import { readGltfMotion } from '../gltf/motion.js';
+import { readVrmaMotion } from '../vrma/read.js';
 
 /** Thrown for a file that is no motion format the library reads; the message names the file and what it is. */
 export class SourceError extends Error {
@@ -78,7 +80,8 @@ function readerFor(format: MotionFormat, fileName: string, options: ImportMotion
   if (own) return own;
   switch (format) {
     case 'bvh': return readBvhMotion;
-    case 'gltf': case 'vrma': throw new SourceError(fileName, `no ${format} reader yet (lands with its branch)`);
+    case 'gltf': return readGltfMotion;
+    case 'vrma': return readVrmaMotion;
     case 'fbx': return async (b, o): Promise<MotionRead> => (await fbxReader(fileName))(b, o);
     case 'asf-amc': throw new SourceError(fileName, 'is an ASF/AMC file: read the pair with importAsfAmc(asf, amc)');
   }
