@@ -56,6 +56,9 @@ export function bindTransport(pb: Playback, el: TransportElements): () => void {
   };
   window.addEventListener('keydown', onKey);
 
+  const part = (name: string) => Object.assign(document.createElement('span'), { className: `counter-${name}` });
+  const counter = { frames: part('frames'), time: part('time'), fps: part('fps') };
+  el.counter.replaceChildren(counter.frames, counter.time, counter.fps);
   const render = (s: PlaybackState): void => {
     if (el.play.dataset.playing !== String(s.playing)) {
       el.play.dataset.playing = String(s.playing);
@@ -66,8 +69,9 @@ export function bindTransport(pb: Playback, el: TransportElements): () => void {
     el.timeline.max = String(s.frameCount - 1);
     if (Number(el.timeline.value) !== s.frame) el.timeline.value = String(s.frame);
     const width = String(s.frameCount).length;
-    el.counter.textContent =
-      `${String(s.frame + 1).padStart(width, ' ')} / ${s.frameCount}  ·  ${s.time.toFixed(2)} / ${s.duration.toFixed(2)} s  ·  ${round(s.fps)} fps`;
+    counter.frames.textContent = `${String(s.frame + 1).padStart(width, ' ')} / ${s.frameCount}`;
+    counter.time.textContent = `  ·  ${s.time.toFixed(2)} / ${s.duration.toFixed(2)} s`;
+    counter.fps.textContent = `  ·  ${round(s.fps)} fps`; // hidden on narrow windows (the source panel says it too)
     el.loop.checked = s.loop;
     if (Number(el.speed.value) !== s.speed) el.speed.value = String(s.speed);
   };
