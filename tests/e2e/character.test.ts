@@ -16,7 +16,7 @@ import { readGltf } from '../../src/index.js';
 import { avatarFiles, loadGlb, makeHumanoidGlb, readAvatar } from '../helpers/characters.js';
 import { makeHumanoidFbx } from '../helpers/fbx.js';
 import {
-  ROOT, RESULTS, bannerText, chromiumMissing, decodePng, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
+  ROOT, RESULTS, bannerText, chromiumMissing, decodePng, dropFiles, launch, openPage, settledState, startDevServer, type PageRecord, type Server,
 } from './harness.js';
 
 const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
@@ -29,22 +29,7 @@ const runs = [
   { name: 'wasm', webgpu: false },
 ] as const;
 
-/** Drop files (name, bytes) on an element, as a user's drag and drop does. */
-async function drop(page: Page, selector: string, files: { name: string; bytes: Uint8Array }[]): Promise<void> {
-  await page.evaluate(({ selector, files }) => {
-    const dt = new DataTransfer();
-    for (const f of files) {
-      const bin = atob(f.b64);
-      const u = new Uint8Array(bin.length);
-      for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
-      dt.items.add(new File([u], f.name));
-    }
-    const target = document.querySelector(selector)!;
-    for (const type of ['dragenter', 'dragover', 'drop']) {
-      target.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
-    }
-  }, { selector, files: files.map((f) => ({ name: f.name, b64: Buffer.from(f.bytes).toString('base64') })) });
-}
+const drop = dropFiles;
 
 /** Pixels of the 3D view that differ by more than 40 (sum of RGB) between two screenshots. */
 async function changedPixels(page: Page, a: Buffer, b: Buffer): Promise<number> {

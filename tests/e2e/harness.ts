@@ -146,6 +146,23 @@ export async function openPage(browser: Browser, origin: string, serve: Record<s
   return { page, context, errors, foreign };
 }
 
+/** Drop files (name, bytes) on the element `selector` matches, as a user's drag and drop does. */
+export async function dropFiles(page: Page, selector: string, files: { name: string; bytes: Uint8Array }[]): Promise<void> {
+  await page.evaluate(({ selector, files }) => {
+    const dt = new DataTransfer();
+    for (const f of files) {
+      const bin = atob(f.b64);
+      const u = new Uint8Array(bin.length);
+      for (let i = 0; i < bin.length; i++) u[i] = bin.charCodeAt(i);
+      dt.items.add(new File([u], f.name));
+    }
+    const target = document.querySelector(selector)!;
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      target.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, { selector, files: files.map((f) => ({ name: f.name, b64: Buffer.from(f.bytes).toString('base64') })) });
+}
+
 /** Wait until `body[data-state]` leaves `loading` and return it. */
 export async function settledState(page: Page, timeoutMs: number): Promise<string> {
   await page.waitForFunction(() => document.body.dataset.state !== 'loading', null, { timeout: timeoutMs, polling: 100 });

@@ -225,7 +225,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
   it('reports a broken file by name and keeps the loaded clip playing', async () => {
     const before = await last();
     const broken = 'HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n  CHANNELS 6 Xposition\n';
-    await rec.page.setInputFiles('#bvh-input', { name: 'broken.bvh', mimeType: 'text/plain', buffer: Buffer.from(broken) });
+    await rec.page.setInputFiles('#source-input', { name: 'broken.bvh', mimeType: 'text/plain', buffer: Buffer.from(broken) });
     await rec.page.waitForFunction(() => document.body.dataset.state === 'error', null, { timeout: 10_000 });
     const banner = await bannerText(rec.page);
     expect(banner).toContain('broken.bvh');
@@ -257,7 +257,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
   it('reports virtual joints and takes a manual mapping override', async () => {
     // A rig without a left toe joint: LeftToeBase becomes virtual, and the page says so.
     const text = writeBvh(removeLeaf(parseBvh(cutBvh(SAMPLE, 120)), 'LeftToeBase'));
-    await rec.page.setInputFiles('#bvh-input', { name: 'no_left_toe.bvh', mimeType: 'text/plain', buffer: Buffer.from(text) });
+    await rec.page.setInputFiles('#source-input', { name: 'no_left_toe.bvh', mimeType: 'text/plain', buffer: Buffer.from(text) });
     await rec.page.waitForFunction(() => window.__tdcn.source()?.fileName === 'no_left_toe.bvh', null, { timeout: 10_000 });
     await waitReady();
     const virtualNote = rec.page.locator('#mapping-source .note-virtual');
@@ -348,7 +348,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
 
   it('shows the reader\'s warning for frame lines beyond "Frames:"', async () => {
     const rows = cutBvh(SAMPLE, 60).replace('Frames: 60', 'Frames: 50');
-    await rec.page.setInputFiles('#bvh-input', { name: 'short_header.bvh', mimeType: 'text/plain', buffer: Buffer.from(rows) });
+    await rec.page.setInputFiles('#source-input', { name: 'short_header.bvh', mimeType: 'text/plain', buffer: Buffer.from(rows) });
     await rec.page.waitForFunction(() => window.__tdcn.source()?.fileName === 'short_header.bvh', null, { timeout: 10_000 });
     await waitReady();
     const warning = rec.page.locator('#source-warnings');
@@ -356,7 +356,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     expect(await warning.textContent()).toMatch(/short_header\.bvh: 10 frame line\(s\) after the 50 declared by "Frames:" were ignored/);
     expect((await last())!.frameCount).toBe(50);
     // A clean file clears it; a UTF-16 file is read like any other.
-    await rec.page.setInputFiles('#bvh-input', { name: 'utf16.bvh', mimeType: 'text/plain', buffer: Buffer.from('\ufeff' + cutBvh(SAMPLE, 40), 'utf16le') });
+    await rec.page.setInputFiles('#source-input', { name: 'utf16.bvh', mimeType: 'text/plain', buffer: Buffer.from('\ufeff' + cutBvh(SAMPLE, 40), 'utf16le') });
     await rec.page.waitForFunction(() => window.__tdcn.source()?.fileName === 'utf16.bvh', null, { timeout: 10_000 });
     await waitReady();
     expect(await warning.isVisible()).toBe(false);
