@@ -94,7 +94,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     }));
     expect(info.backend).toBe(run.backend);
     expect(info.renderer).toBe(run.renderer);
-    expect(info.source).toEqual({ fileName: 'cmu_01_01_jumps.bvh', frameCount: 600 });
+    expect(info.source).toEqual({ fileName: 'cmu_01_01_jumps.bvh', frameCount: 600, format: 'bvh', clips: ['cmu_01_01_jumps.bvh'], clipIndex: 0 });
     const r = await last();
     expect(r).not.toBeNull();
     expect(r!.method).toBe('tdcn');
