@@ -378,6 +378,8 @@ async function runMethod(gen: number, method: Method): Promise<void> {
     });
     if (!state.setResult(gen, r)) return;
     if (r.backend) status.done(r.backend, r.ms, r.motion.frameCount);
+    // "Clean feet" went on while this ran without it: again with the clean-up (the network's answer is remembered).
+    if (state.view.cleanFeet && !clean) void runMethod(gen, method);
     refreshView();
   } catch (e) {
     if (isAbort(e) || !state.isCurrent(gen)) return;

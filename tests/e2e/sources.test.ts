@@ -5,7 +5,7 @@
  * (tests/helpers/gltf-clips.ts), and a VRMA written by the library's `writeVrma`, each dropped on the source
  * panel, each played onto a preset and onto a character (a GLB made by tests/helpers/characters.ts) with both
  * methods and the clean-up; the clip picker switching the GLB's animations; one clear message for files that
- * are no source (an image, a character without animation) with the previous source still playing; and
+ * are no source (an image, a GLB or FBX character without animation) with the previous source still playing; and
  * *Export VRMA*, a file `importMotion` reads back with the shown clip's frame count.
  */
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
@@ -16,6 +16,7 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { copyRetarget, importBvh, importMotion, presetRig, writeVrma } from '../../src/index.js';
 import { blenderExport } from '../helpers/blender.js';
 import { makeHumanoidGlb } from '../helpers/characters.js';
+import { makeHumanoidFbx } from '../helpers/fbx.js';
 import { bvhFrames, bvhPair, exportGlb } from '../helpers/gltf-clips.js';
 import { readData } from '../helpers/data.js';
 import {
@@ -158,12 +159,13 @@ describe.skipIf(chromiumMissing)('sources', () => {
     expect(rec.errors).toEqual([]);
   }, 900_000);
 
-  it('an image or a character without animation is refused with one message, and the previous source plays on', async () => {
+  it('an image or a character (GLB, FBX) without animation is refused with one message, and the previous source plays on', async () => {
     const before = (await last())!;
     const png = new Uint8Array([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0, 0, 0, 13, 0x49, 0x48, 0x44, 0x52]);
     for (const [name, bytes, message] of [
       ['photo.png', png, /Could not load photo\.png as the source.*photo\.png: is a PNG image, not a motion file/],
       ['still.glb', fx.character.bytes, /still\.glb: a glTF file \(GLB\) has no animation; drop it on the target panel to use it as a character/],
+      ['still.fbx', new TextEncoder().encode(makeHumanoidFbx()), /still\.fbx: ASCII FBX has no animation; drop it on the target panel to use it as a character/],
     ] as const) {
       await dropFiles(rec.page, '#source-panel h2', [{ name, bytes }]);
       await rec.page.waitForFunction((n) => document.body.dataset.state === 'error' && !!document.querySelector('#error-banner')?.textContent?.includes(n), name, { timeout: 20_000 });

@@ -24,9 +24,6 @@ export const FORMAT_LABEL: Record<MotionFormat, string> = {
   bvh: 'BVH', fbx: 'FBX', gltf: 'glTF', vrma: 'VRM Animation', 'asf-amc': 'ASF/AMC',
 };
 
-/** What the source panel accepts, for the file input and the hints. */
-export const SOURCE_ACCEPT = '.bvh,.fbx,.glb,.gltf,.vrm,.vrma,.bin,text/plain';
-
 /** A .gltf's side files (buffers, images): given to the reader with it, never a source themselves. */
 const SIDE_FILE = /\.(bin|png|jpe?g|webp|ktx2)$/i;
 
@@ -66,9 +63,18 @@ export async function readSource(file: SourceFile, options: SourceReadOptions): 
   if (sniffed.format === 'gltf' && sniffed.gltf?.animations === 0) {
     throw new Error(`${fileName}: ${sniffed.what} has no animation; drop it on the target panel to use it as a character`);
   }
-  const source = await importMotion(bytes, {
-    fileName, clip: options.clip, units: options.units, map: options.override, resources, readers: { fbx: readFbx },
-  });
+  let source: MotionSource;
+  try {
+    source = await importMotion(bytes, {
+      fileName, clip: options.clip, units: options.units, map: options.override, resources, readers: { fbx: readFbx },
+    });
+  } catch (e) {
+    // An FBX without animation is a character (or a skeleton) for the target panel, as a still glTF is.
+    if (sniffed.format === 'fbx' && /has no animation stack/.test(String((e as Error).message))) {
+      throw new Error(`${fileName}: ${sniffed.what} has no animation; drop it on the target panel to use it as a character`);
+    }
+    throw e;
+  }
   if (source.clip.frameCount < 1) throw new Error(`${fileName}: the file has no frames`);
   return source;
 }
