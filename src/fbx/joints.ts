@@ -2,10 +2,10 @@
  * The skeleton inside FBXLoader's scene graph and its rest pose.
  *
  * Joints: the bones (LimbNode and Root models, and every model a skin cluster links, which the loader makes
- * `Bone`s), plus Null models that sit between bones. When the bones form several trees, the largest is the
+ * `Bone`s), plus Null models that sit between bones; in a file without bones, the trees of Null models. When the bones form several trees, the largest is the
  * skeleton (a warning names the others). Order: depth-first from the root, so parents come before children.
  *
- * Rest pose (world matrices in the scene's frame, file units): a bone a skin cluster links rests at its
+ * Rest pose (world matrices in the library's axes, file units): a bone a skin cluster links rests at its
  * cluster's TransformLink (the bind pose: FBXLoader keeps it as the inverse of the skeleton's bone inverse);
  * every other joint at the pose the loader built (the BindPose node's matrix where the file has one, else
  * the node's Lcl values with pre/post rotations and pivots).
@@ -49,17 +49,31 @@ function candidates(root: Object3D): Set<Object3D> {
   return out;
 }
 
+/** Null models (FBXLoader makes them Groups) below the scene root that have a Null parent or child. */
+function nullModels(root: Object3D): Set<Object3D> {
+  const isNull = (o: Object3D) => o !== root && o.type === 'Group' && (o as { ID?: number }).ID !== undefined;
+  const out = new Set<Object3D>();
+  root.traverse((o) => {
+    if (isNull(o) && ((o.parent && isNull(o.parent)) || o.children.some(isNull))) out.add(o);
+  });
+  return out;
+}
+
 /**
  * The skeleton and its rest pose.
- * @param root FBXLoader's scene root (its world matrices up to date)
- * @param upCorrection the loader's axis correction applied above the file's global frame (`[16]`)
+ * @param root the scene (scene.ts: the loader's root under a Group holding the axis conversion)
+ * @param axes the axis conversion, applied above the file's global frame (where TransformLinks live)
  * @throws {FbxError} when the file has no bones
  */
-export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string): FbxJoints {
+export function pickJoints(root: Group, axes: Matrix4, fileName: string): FbxJoints {
   const warnings: string[] = [];
   root.updateMatrixWorld(true);
-  const joints = candidates(root);
-  if (joints.size === 0) throw new FbxError(fileName, 'has no skeleton (no LimbNode, Root or skinned bone models)');
+  let joints = candidates(root);
+  if (joints.size === 0) {
+    joints = nullModels(root);
+    if (joints.size < 2) throw new FbxError(fileName, 'has no skeleton (no LimbNode, Root or skinned bone models, nor a tree of Null models)');
+    warnings.push(`the file has no LimbNode bones; its Null models were read as the skeleton`);
+  }
   // Step 1: the trees (a joint whose parent is not a joint starts one); keep the largest.
   const roots: Object3D[] = [];
   for (const o of joints) if (!o.parent || !joints.has(o.parent)) roots.push(o);
@@ -84,7 +98,7 @@ export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string)
     const sk = (o as SkinnedMesh).isSkinnedMesh ? (o as SkinnedMesh).skeleton : undefined;
     if (!sk) return;
     sk.bones.forEach((b, i) => {
-      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, upCorrection.clone().multiply(sk.boneInverses[i].clone().invert()));
+      if (b && sk.boneInverses[i] && !bind.has(b)) bind.set(b, axes.clone().multiply(sk.boneInverses[i].clone().invert()));
     });
   });
   const restWorld = new Float64Array(objects.length * 16);
@@ -93,6 +107,10 @@ export function pickJoints(root: Group, upCorrection: Matrix4, fileName: string)
     restWorld.set((m ?? o.matrixWorld).elements, j * 16);
     return m !== undefined;
   });
+  // Step 4: tracks find their node by the loader's sanitised name, so two joints sharing one animate as one.
+  const seen = new Set<string>(), twice = new Set<string>();
+  for (const o of objects) (seen.has(o.name) ? twice : seen).add(o.name);
+  if (twice.size) warnings.push(`joints share the names ${[...twice].slice(0, 5).join(', ')}; each name's animation drives only the first of them`);
   return { objects, names: objects.map(nameOf), parents: Int32Array.from(parentList), restWorld, fromBind, warnings };
 }
 
