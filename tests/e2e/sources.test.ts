@@ -179,4 +179,19 @@ describe.skipIf(chromiumMissing)('sources', () => {
     await rec.page.waitForFunction((t) => document.querySelector('#frame-counter')!.textContent !== t, f0, { timeout: 20_000 });
     expect(rec.foreign).toEqual([]);
   }, 120_000);
+
+  it('plays a glTF source onto a BVH rig dropped on the target panel, and exports it as BVH and VRMA', async () => {
+    await dropSource(fx.glb, (await last())!.target);
+    const rigText = bvhFrames(readData('test.bvh'), 0, 2);
+    await dropFiles(rec.page, '#target-panel h2', [{ name: 'lafan_rig.bvh', bytes: new TextEncoder().encode(rigText) }]);
+    await rec.page.waitForFunction(() => window.__tdcn.lastResult()?.target === 'lafan_rig.bvh', null, { timeout: 240_000, polling: 200 });
+    await waitReady();
+    expect((await last())!.frameCount).toBe(fx.glb.frames);
+    const [bvh] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-bvh')]);
+    expect(readFileSync(await bvh.path(), 'utf8')).toMatch(/^HIERARCHY\nROOT Hips\n[\s\S]*\nFrames: 90\n/);
+    const [vrma] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-vrma')]);
+    expect(vrma.suggestedFilename()).toBe('two_clips-lafan_rig.vrma');
+    expect((await importMotion(new Uint8Array(readFileSync(await vrma.path())))).clip.frameCount).toBe(fx.glb.frames);
+    expect(rec.errors).toEqual([]);
+  }, 300_000);
 });
