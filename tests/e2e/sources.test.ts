@@ -96,7 +96,7 @@ beforeAll(async () => {
 afterAll(async () => { await browser?.close(); await server?.stop(); });
 
 describe.skipIf(chromiumMissing)('sources', () => {
-  it('plays a Blender FBX onto a preset, with the units the file declares, both methods and the clean-up', async () => {
+  it("plays a Blender FBX onto a preset, with the units the file declares (or the user's), both methods and the clean-up", async () => {
     await dropSource(fx.fbx, 'preset:child');
     expect(await source()).toMatchObject({ format: 'fbx', frameCount: 90, clips: ['Scene'], clipIndex: 0 });
     expect((await last())!.frameCount).toBe(90);
@@ -106,6 +106,14 @@ describe.skipIf(chromiumMissing)('sources', () => {
     expect(await rec.page.locator('#source-clip-row').isVisible()).toBe(false);
     expect(await rec.page.locator('#mapping-source select').count()).toBe(22);
     await bothMethodsAndCleanFeet(90);
+    // The units selector overrides what the file declares: read as mm, the rig is a tenth as tall.
+    const tall = Number(/height (\d+) cm/.exec((await rec.page.locator('#source-units-note').textContent())!)![1]);
+    await rec.page.selectOption('#source-units', 'mm');
+    await rec.page.waitForFunction(() => document.querySelector('#source-units-note')?.textContent?.startsWith('chosen'), null, { timeout: 20_000 });
+    await waitReady();
+    const small = Number(/height (\d+) cm/.exec((await rec.page.locator('#source-units-note').textContent())!)![1]);
+    expect(Math.abs(small - tall / 10)).toBeLessThanOrEqual(1);
+    expect((await source())!.frameCount).toBe(90);
     expect(rec.errors).toEqual([]);
   }, 600_000);
 
