@@ -47,9 +47,10 @@ describe('Blender FBX exports of registry clips', () => {
     { bvh: 'test.bvh', frames: 240, scale: 0.01, mixamoNames: true, withMesh: true }, // skin, clusters, bind pose
     { bvh: '01_01.bvh', frames: 360, scale: 1, mixamoNames: true, withMesh: false }, // CMU units, 120 fps
     { bvh: 'test.bvh', frames: 100, scale: 0.01, mixamoNames: false, withMesh: false, zUp: true }, // UpAxis 2, armature the only root
-  ];
+    { bvh: 'test.bvh', frames: 120, scale: 0.01, mixamoNames: true, withMesh: 2 }, // every bone linked by two skins
+  ] as { bvh: string; frames: number; scale: number; mixamoNames: boolean; withMesh: boolean | number; zUp?: boolean }[];
   for (const c of cases) {
-    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? ', skinned mesh' : ''}${c.zUp ? ', Z up' : ''}: world positions within 0.1 cm of the BVH's`, () => {
+    it(`${c.bvh}, ${c.frames} frames${c.mixamoNames ? ', Mixamo names' : ''}${c.withMesh ? `, ${c.withMesh === 2 ? 'two skinned meshes' : 'skinned mesh'}` : ''}${c.zUp ? ', Z up' : ''}: world positions within 0.1 cm of the BVH's`, () => {
       const bvhPath = dataFile(c.bvh);
       const fbxPath = blenderExport(bvhPath, { format: 'fbx', frames: c.frames, scale: c.scale, mixamoNames: c.mixamoNames, withMesh: c.withMesh, zUp: c.zUp });
       const r = read(new Uint8Array(readFileSync(fbxPath)), fbxPath);
@@ -188,6 +189,22 @@ describe('animated ASCII FBX (written from a motion)', () => {
       expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
       expect(worstRotationError(r.motion, src)).toBeLessThan(1e-4);
     }
+  });
+
+  it('warns about pivots, which three\'s FBXLoader ignores while animating', () => {
+    const text = makeAnimatedFbx(testMotion(10, 30)).replace('"Model::LeftLeg", "LimbNode" {\n\t\tVersion: 232\n\t\tProperties70:  {',
+      '"Model::LeftLeg", "LimbNode" {\n\t\tVersion: 232\n\t\tProperties70:  {\n\t\t\tP: "RotationPivot", "Vector3D", "Vector", "",1,2,3');
+    expect(text).toContain('RotationPivot');
+    expect(read(enc(text)).warnings).toEqual([
+      "joints LeftLeg have rotation/scaling pivots or offsets, or a non-default InheritType, which three's FBXLoader ignores while animating; positions below them may be off"]);
+  });
+
+  it('a skeleton of Null models (no LimbNode) is read, with a warning', () => {
+    const src = testMotion(15, 30);
+    const r = read(enc(makeAnimatedFbx(src, rig).replace(/"LimbNode"/g, '"Null"')));
+    expect(r.motion.skeleton.names).toEqual(src.skeleton.names);
+    expect(r.warnings).toEqual(['the file has no LimbNode bones; its Null models were read as the skeleton']);
+    expect(worstPositionError(r.motion, src).worst).toBeLessThan(1e-3);
   });
 
   it('a file without TimeMode: the frame rate of its keys, with a warning', () => {
