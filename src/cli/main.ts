@@ -5,7 +5,8 @@
  *   tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip C] [--units U] [--map CANON=FILEJOINT ...]
  *   tdcn-retarget retarget SRC --target TGT.bvh|CHARACTER.glb|PRESET -o OUT.bvh|OUT.glb|OUT.vrma [--method tdcn|copy] [--model default|cmu|DIR] [--clean-feet]
  *   tdcn-retarget batch SRC_DIR --target T -o OUT_DIR [--jobs N] ...
- * SRC is any motion file the library reads (BVH, FBX, glTF/GLB with animations, VRMA), chosen by content.
+ * SRC is any motion file the library reads (BVH, FBX, glTF/GLB with animations, VRMA), chosen by content,
+ * or an ASF/AMC pair (CLIP.amc --asf SKEL.asf, see src/cli/asf.ts).
  *                          [--units U] [--map ...] [--target-units U] [--target-map ...] [--force]
  *   tdcn-retarget canonical SRC.bvh --out OUT.json [--units U]      (used by `python -m training prepare`)
  *   tdcn-retarget presets
@@ -23,8 +24,9 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
 import { cmdBatch, cmdCanonicalMany } from './batch.js';
+import { AsfPairError, loadAsfAmc, type AsfPair } from './asf.js';
 import {
-  BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
+  AsfError, BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
   addAnimationToGltf, createRetargeter, decodeBvhBytes, exportBvh, height, hipHeight, importMotion, JOINT_COUNT, loadBundle,
   motionPositions, parseBvh, presetRig, retargetMotion, rigFromBvh, rigFromGltf, sniffFormat, writeVrma,
   type CanonicalRig, type Method, type MotionSource, type NetworkRetargeter, type Units, type UnitsChoice,
@@ -33,7 +35,9 @@ import {
 export class UsageError extends Error {}
 
 const USAGE = `usage:
-  SRC: a motion file (BVH, FBX, glTF/GLB with animations, VRM Animation .vrma), read by its content
+  SRC: a motion file (BVH, FBX, glTF/GLB with animations, VRM Animation .vrma), read by its content,
+       or an ASF/AMC pair: CLIP.amc --asf SKEL.asf (or SKEL.asf --amc CLIP.amc, told apart by content; an
+       AMC alone takes the one .asf in its folder); inspect, retarget and canonical take --asf/--amc
   tdcn-retarget inspect SRC|CHARACTER.glb [--json] [--positions] [--clip NAME|INDEX] [--units cm|m|mm|inch|cmu] [--map Canonical=FileJoint ...]
   tdcn-retarget retarget SRC --target TGT.bvh|.fbx|.vrma|CHARACTER.glb|.gltf|.vrm|PRESET -o OUT.bvh|OUT.glb|OUT.vrma
                          [--clip NAME|INDEX] (the animation of a file with several; the first by default)
@@ -249,17 +253,30 @@ export function mapOption(v: unknown, flag = '--map'): Record<string, string | n
   return out;
 }
 
-/** Read a source of any format (chosen by content); a .gltf's separate files are read next to it. */
-export async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string): Promise<MotionSource> {
+/**
+ * Read a source of any format (chosen by content); a .gltf's separate files are read next to it; an ASF/AMC
+ * pair's other half comes from `pair` (`--asf`/`--amc`, see src/cli/asf.ts).
+ */
+export async function load(path: string, units?: Units, map?: Record<string, string | null>, clip?: string, pair?: AsfPair): Promise<MotionSource> {
   const bytes = readLimited(path);
   const resources = /\.gltf$/i.test(path) ? gltfResources(path, bytes) : undefined;
   const clipSpec = clip === undefined ? undefined : /^\d+$/.test(clip) ? Number(clip) : clip;
   try {
+    if (pair?.asf !== undefined || pair?.amc !== undefined || sniffFormat(bytes).format === 'asf-amc') {
+      const note = (line: string) => process.stderr.write(`tdcn-retarget: ${line}\n`);
+      return await loadAsfAmc(path, bytes, pair ?? {}, readLimited, note, units, map)
+        .catch((e) => { throw e instanceof AsfError || e instanceof AsfPairError ? new FileError(e.message) : e; });
+    }
     return await importMotion(bytes, { fileName: path, units, map, clip: clipSpec, resources });
   } catch (e) {
     throw named(path, e);
   }
 }
+
+/** `--asf` / `--amc` as given (the other half of an ASF/AMC pair). */
+const pairOf = (v: Values): AsfPair => ({ asf: v.asf as string | undefined, amc: v.amc as string | undefined });
+/** The pair's other half as an input file (never to be overwritten). */
+const pairInputs = (v: Values) => [v.asf, v.amc].filter((p): p is string => typeof p === 'string').map((path) => ({ path, what: 'source' }));
 
 /** Print the reader's warnings (e.g. frame lines beyond `Frames:` that were not read). */
 function printWarnings(warnings: readonly string[]): void {
@@ -351,17 +368,17 @@ function isStillCharacter(path: string): boolean {
 async function cmdInspect(argv: string[]): Promise<void> {
   const { values, positionals } = parse(argv, {
     json: { type: 'boolean' }, positions: { type: 'boolean' }, units: { type: 'string' }, map: { type: 'string', multiple: true },
-    clip: { type: 'string' },
+    clip: { type: 'string' }, asf: { type: 'string' }, amc: { type: 'string' },
   });
   if (positionals.length !== 1) throw new UsageError('inspect takes one motion or character file');
   if (isStillCharacter(positionals[0])) {
     if (values.positions) throw new UsageError('--positions needs a motion; this character has no animation');
     return inspectCharacter(positionals[0], !!values.json, mapOption(values.map));
   }
-  const imp = await load(positionals[0], unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
+  const imp = await load(positionals[0], unitsOption(values.units), mapOption(values.map), values.clip as string | undefined, pairOf(values));
   const { clip, rig } = imp;
   const info = {
-    file: positionals[0],
+    file: imp.fileName,
     format: imp.format,
     clips: imp.clips,
     clip: imp.clips[imp.clipIndex],
@@ -455,6 +472,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
     model: { type: 'string' }, units: { type: 'string' }, window: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
     'clean-feet': { type: 'boolean' }, 'lock-feet': { type: 'boolean' }, map: { type: 'string', multiple: true }, 'target-units': { type: 'string' },
     'target-map': { type: 'string', multiple: true }, force: { type: 'boolean' }, clip: { type: 'string' },
+    asf: { type: 'string' }, amc: { type: 'string' },
   });
   if (values['lock-feet']) throw new UsageError('--lock-feet was replaced by --clean-feet (contact-aware leg IK; see README.md)');
   if (positionals.length !== 1) throw new UsageError('retarget takes one source motion file');
@@ -482,8 +500,8 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   const sourcePath = positionals[0];
   const targetUnits = unitsOption(values['target-units'], '--target-units');
   const targetMap = mapOption(values['target-map'], '--target-map');
-  checkOutput(out, [{ path: sourcePath, what: 'source' }, ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
-  const src = await load(sourcePath, unitsOption(values.units), mapOption(values.map), values.clip as string | undefined);
+  checkOutput(out, [{ path: sourcePath, what: 'source' }, ...pairInputs(values), ...(preset ? [] : [{ path: targetSpec, what: 'target' }])], !!values.force);
+  const src = await load(sourcePath, unitsOption(values.units), mapOption(values.map), values.clip as string | undefined, pairOf(values));
   const target = await targetRig(targetSpec, targetUnits, targetMap);
   const rig = target.rig;
   printWarnings([...src.warnings, ...target.warnings]);
@@ -505,7 +523,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   }).catch((e) => { throw named(sourcePath, e); });
   if (!values.quiet && result.backend) process.stderr.write(` (${result.backend}, ${Math.round(result.ms)} ms)\n`);
   const { motion } = result;
-  const name = stem(sourcePath);
+  const name = stem(src.fileName);
   const data = about(out, () => (format === 'glb'
     ? addAnimationToGltf(target.character!.bytes, motion, rig, { resources: target.character!.resources, name })
     : format === 'vrma' ? writeVrma(motion, rig, { name, fileName: out }) : exportBvh(motion, rig)));
@@ -531,15 +549,18 @@ export function canonicalClipJson(path: string, imp: MotionSource): string {
 async function cmdCanonical(argv: string[]): Promise<number> {
   const { values, positionals } = parse(argv, {
     out: { type: 'string', short: 'o' }, units: { type: 'string' }, clip: { type: 'string' },
-    'out-dir': { type: 'string' }, jobs: { type: 'string', short: 'j' },
+    'out-dir': { type: 'string' }, jobs: { type: 'string', short: 'j' }, asf: { type: 'string' }, amc: { type: 'string' },
   });
+  if (values['out-dir'] !== undefined && (values.asf !== undefined || values.amc !== undefined)) {
+    throw new UsageError('--asf/--amc name the other half of one file; with --out-dir each AMC clip takes the one .asf in its folder');
+  }
   if (values['out-dir'] !== undefined) return cmdCanonicalMany(values, positionals);
   if (positionals.length !== 1) throw new UsageError('canonical takes one motion file (or several with --out-dir DIR)');
   if (!values.out) throw new UsageError('canonical needs --out OUT.json (or --out-dir DIR for several files)');
-  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }], false);
-  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined);
+  checkOutput(values.out as string, [{ path: positionals[0], what: 'source' }, ...pairInputs(values)], false);
+  const imp = await load(positionals[0], unitsOption(values.units), undefined, values.clip as string | undefined, pairOf(values));
   printWarnings(imp.warnings);
-  writeAtomic(values.out as string, canonicalClipJson(positionals[0], imp));
+  writeAtomic(values.out as string, canonicalClipJson(imp.fileName, imp));
   return 0;
 }
 

@@ -42,12 +42,12 @@ export interface ImportMotionOptions {
 }
 
 /** The formats `importMotion` reads, in words (for messages and docs). */
-export const READABLE_FORMATS = 'BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma)';
+export const READABLE_FORMATS = 'BVH, FBX (binary or ASCII), glTF/GLB with animations, VRM Animation (.vrma), ASF/AMC pairs';
 
 async function fbxReader(fileName: string): Promise<MotionReader> {
   try {
     // A variable specifier keeps bundlers and the type checker from pulling three.js into the core.
-    const entry = '../fbx/read.js';
+    const entry = '../fbx/index.js';
     const mod = (await import(/* @vite-ignore */ entry)) as { readFbxMotion: MotionReader };
     return mod.readFbxMotion;
   } catch (e) {
