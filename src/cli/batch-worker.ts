@@ -4,7 +4,7 @@
  */
 import { parentPort, workerData } from 'node:worker_threads';
 import { createRetargeter, loadBundle, retargetMotion, addAnimationToGltf, exportBvh, writeVrma, type NetworkRetargeter } from '../index.js';
-import { canonicalClipJson, load, named, targetRig, writeAtomic } from './main.js';
+import { canonicalClipJson, load, named, targetRig, writeAtomic } from './files.js';
 import type { BatchJob, BatchReply, BatchSetup } from './batch.js';
 
 const setup = workerData as BatchSetup;

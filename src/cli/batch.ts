@@ -12,7 +12,7 @@ import { availableParallelism } from 'node:os';
 import { dirname, join, relative, resolve } from 'node:path';
 import { Worker } from 'node:worker_threads';
 import { METHODS, type Method, type Units } from '../index.js';
-import { UsageError, isPreset, mapOption, modelDirOf, unitsOption } from './main.js';
+import { UsageError, isPreset, mapOption, modelDirOf, unitsOption } from './files.js';
 
 /** The motion files a batch reads (every format the library reads; an .amc finds the one .asf in its folder). */
 export const BATCH_SOURCE = /\.(bvh|fbx|glb|gltf|vrma|amc)$/i;
