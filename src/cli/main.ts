@@ -15,7 +15,7 @@
  * Nothing the user has is lost: an output is written to a temporary file next to it and renamed over it only
  * when complete, never over the source or target file (unless --force), and its folder is checked first.
  */
-import { realpathSync } from 'node:fs';
+import { realpathSync, statSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
@@ -215,6 +215,9 @@ async function cmdInspect(argv: string[]): Promise<void> {
 
 
 
+/** Whether `path` names an existing folder. */
+const isFolder = (path: string) => { try { return statSync(path).isDirectory(); } catch { return false; } };
+
 /** The output format `-o` asks for, by its extension. */
 function outputFormat(out: string): 'bvh' | 'glb' | 'vrma' {
   if (/\.glb$/i.test(out)) return 'glb';
@@ -238,6 +241,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   if (positionals.length !== 1) throw new UsageError('retarget takes one source motion file');
   if (!values.target) throw new UsageError('retarget needs --target TGT.bvh, a character file or a preset name');
   if (!values.out) throw new UsageError('retarget needs -o OUT.bvh (or OUT.glb for a character target, or OUT.vrma)');
+  if (isFolder(values.out as string)) throw new FileError(`${values.out}: is a folder; give a file name with -o`);
   const format = outputFormat(values.out as string);
   const method = (values.method as string | undefined) ?? 'tdcn';
   if (!(METHODS as readonly string[]).includes(method)) throw new UsageError(`--method must be ${METHODS.join(' or ')}, got '${method}'`);
@@ -251,7 +255,7 @@ async function cmdRetarget(argv: string[]): Promise<void> {
   }
   if (format === 'glb' && !character) throw new UsageError('-o OUT.glb needs a character target (.glb, .gltf or .vrm); write OUT.bvh or OUT.vrma for other targets');
   if (preset && (values['target-units'] !== undefined || values['target-map'] !== undefined)) {
-    throw new UsageError(`--target-units and --target-map apply to a file target, not to the preset '${targetSpec}'`);
+    throw new UsageError(`--target-units and --target-map apply to a .bvh target (or an .fbx/.vrma skeleton), not to the preset '${targetSpec}'`);
   }
   if (character && values['target-units'] !== undefined) {
     throw new UsageError(`--target-units applies to a .bvh target; a character file is in metres (glTF)`);
