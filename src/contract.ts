@@ -61,3 +61,29 @@ export const CONTACT_HEIGHT: number = E.contactHeight;
 export const BELOW_FLOOR_TOLERANCE_CM: number = E.belowFloorToleranceCm;
 /** The scales s of the uniform-scale error (target = source skeleton x s). */
 export const UNIFORM_SCALES: readonly number[] = E.uniformScales;
+
+/** One capsule of the self-contact model (docs/ARCHITECTURE.md, "Metric definitions"). */
+export interface CapsuleSpec {
+  /** Capsule name (`chest`, `leftForearm`, ...). */
+  name: string;
+  /** `body` (torso and head) or the side of a limb (`left`, `right`). */
+  group: 'body' | 'left' | 'right';
+  /** The canonical joint the segment starts at. */
+  from: string;
+  /** The canonical joint the segment ends at, before `extend`. */
+  to: string;
+  /** The end is moved on past `to` by this many heights H along `to - parent(to)` (the head and hands: leaves). */
+  extend: number;
+  /** Radius in heights H. */
+  radius: number;
+}
+
+const SC = E.selfContact;
+/** The capsules on the canonical bones, in contract order; lengths and radii are fractions of the height H. */
+export const CAPSULES: readonly CapsuleSpec[] = SC.capsules as CapsuleSpec[];
+/** Two capsules whose joints are this many bones apart or fewer in the skeleton tree are neighbours: never tested. */
+export const CAPSULE_NEIGHBOUR_HOPS: number = SC.neighbourHops;
+/** The names of the two hand capsules (left, right) of the hand-contact metric. */
+export const HAND_CAPSULES: readonly string[] = SC.hands;
+/** A source hand is in contact when its capsule's surface is within this many heights H of the other's. */
+export const HAND_CONTACT: number = SC.handContact;

@@ -86,6 +86,12 @@ export {
   mseHLong, mseHShort, shortWindows, footContacts, footSkate, rmsError, meanAcceleration, smoothnessRatio,
   floorHeight, targetFloor, contactMetrics, kneeAngles, kneePop, type ContactMetrics,
 } from './metrics/index.js';
+export { segmentDistance } from './metrics/segment-distance.js';
+export { CAPSULES, HAND_CONTACT, type CapsuleSpec } from './contract.js';
+export { PENETRATION_PAIRS, HAND_CONTACT_PAIRS, capsuleRadii, capsuleSegments } from './metrics/capsules.js';
+export {
+  penetrationDepths, penetrationMetrics, handContactMetrics, type PenetrationMetrics, type HandContactMetrics,
+} from './metrics/self-contact.js';
 
 // Characters: skinned glTF / GLB / VRM as targets, and the retargeted animation written back.
 export { GltfError, readGltf, writeGlb, isGlb, type GltfDocument, type GltfJson } from './gltf/container.js';

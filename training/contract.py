@@ -50,9 +50,17 @@ CONTACT_HEIGHT: float = float(_E["contactHeight"])
 BELOW_FLOOR_TOLERANCE_CM: float = float(_E["belowFloorToleranceCm"])
 #: The uniform scales of the uniform-scale error.
 UNIFORM_SCALES: tuple[float, ...] = tuple(float(s) for s in _E["uniformScales"])
+#: The self-contact model: capsules on the canonical bones (dicts with name, group ``body``/``left``/``right``,
+#: from, to, extend and radius; lengths in heights H), the neighbour distance in bones (pairs this close are never
+#: tested), the two hand capsules' names and the hand-contact threshold (heights).
+CAPSULES: list[dict] = [dict(c) for c in _E["selfContact"]["capsules"]]
+CAPSULE_NEIGHBOUR_HOPS: int = int(_E["selfContact"]["neighbourHops"])
+HAND_CAPSULES: list[str] = list(_E["selfContact"]["hands"])
+HAND_CONTACT: float = float(_E["selfContact"]["handContact"])
 
 __all__ = [
     "CONTRACT_DIR", "CANONICAL_PATH", "PROTOCOL_PATH", "CANONICAL", "PROTOCOL", "JOINTS", "PARENTS", "NUM_JOINTS",
     "HEIGHT_JOINTS", "FOOT_JOINTS", "INPUT_BLOCKS", "OUTPUT_BLOCKS", "SHORT_WINDOW", "SHORT_MIN_TAIL",
     "FLOOR_PERCENTILE", "CONTACT_SPEED", "CONTACT_HEIGHT", "BELOW_FLOOR_TOLERANCE_CM", "UNIFORM_SCALES",
+    "CAPSULES", "CAPSULE_NEIGHBOUR_HOPS", "HAND_CAPSULES", "HAND_CONTACT",
 ]

@@ -45,6 +45,15 @@ Definitions
   offset that no retargeter given the features' origin convention can produce), so the scaling is about the
   same origin the network's r input and output use.
 - ``cycle_error``: ``sqrt(mean ||p_cycle - p_A||^2) / H(A)`` of A -> B -> A against A.
+- Self-contact (src/metrics/capsules.ts, self-contact.ts): capsules on the canonical bones (contract
+  ``evaluation.selfContact``; segment ``from`` -> ``to``, the end moved on by ``extend * H`` along the bone into
+  ``to``; radius ``radius * H``). ``penetration_metrics(positions, H)``: per frame the deepest
+  ``max(0, r1 + r2 - segment distance)`` over ``PENETRATION_PAIRS`` (a limb against each body capsule and each
+  capsule of the other side's limbs, unless their joints are within ``CAPSULE_NEIGHBOUR_HOPS`` bones); mean and
+  max over frames (cm) and the fraction of frames with any overlap. ``hand_contact_metrics``: over the (frame,
+  pair)s of ``HAND_CONTACT_PAIRS`` (the hands; each hand and each body capsule) where the source's surfaces are
+  less than ``HAND_CONTACT * H_src`` apart, the mean ``|g_out / hip_out - g_src / hip_src|`` of the signed surface
+  gaps ``g = segment distance - r1 - r2`` (each character's own radii); None without contacts.
 - ``smoothness``: ``mean ||p[t + 1] - 2 p[t] + p[t - 1]|| * fps^2 / H`` of the output divided by the same of the
   source (1 = as smooth as the source; both height-normalised).
 """
@@ -63,6 +72,10 @@ from .geometry.quaternion import qconj_np, qrot_np, standardize_quaternion_np
 from .contract import (  # noqa: F401
     BELOW_FLOOR_TOLERANCE_CM,
     CANONICAL,
+    CAPSULE_NEIGHBOUR_HOPS,
+    CAPSULES,
+    HAND_CAPSULES,
+    HAND_CONTACT,
     CONTACT_HEIGHT,
     CONTACT_SPEED,
     FLOOR_PERCENTILE,
@@ -84,6 +97,9 @@ __all__ = [
     "mse_h", "mse_h_short", "joint_speed", "foot_contacts", "foot_skate", "FLOOR_PERCENTILE", "BELOW_FLOOR_TOLERANCE_CM",
     "floor_height", "target_floor", "contact_metrics", "knee_angles", "knee_pop", "rms_error", "uniform_scale_error", "cycle_error",
     "mean_acceleration", "smoothness", "input_features", "definitions",
+    "CAPSULES", "HAND_CONTACT", "SEGMENT_EPS", "PARALLEL_EPS", "segment_distance", "PENETRATION_PAIRS",
+    "HAND_CONTACT_PAIRS", "capsule_radii", "capsule_segments", "penetration_depths", "penetration_metrics",
+    "hand_contact_metrics",
 ]
 
 
@@ -280,6 +296,153 @@ def smoothness(positions_out, H_out: float, positions_src, H_src: float, fps: fl
     return mean_acceleration(positions_out, fps, H_out) / src if src > 0 else float("nan")
 
 
+# ------------------------------------------------------------------------------------------------ self-contact
+
+#: Squared segment length (cm^2) below which a segment is a point, and the relative squared sine below which two
+#: segments are parallel (src/metrics/segment-distance.ts: the same rule).
+SEGMENT_EPS = 1e-12
+PARALLEL_EPS = 1e-12
+
+
+def segment_distance(p1, q1, p2, q2) -> np.ndarray:
+    """Distance (cm) between segments ``p1 q1`` and ``p2 q2``, points ``(..., 3)`` cm (broadcast) -> ``(...)``.
+
+    The closest points of Ericson (Real-Time Collision Detection, 5.1.9) with the degenerate cases explicit: a
+    zero-length segment is a point; parallel segments (``a e - b^2 <= PARALLEL_EPS a e``) take the first one's
+    start, then clamp. Exactly src/metrics/segment-distance.ts ``segmentDistanceAt``.
+    """
+    p1, q1, p2, q2 = (np.asarray(x, dtype=np.float64) for x in (p1, q1, p2, q2))
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = np.sum(d1 * d1, -1)
+    e = np.sum(d2 * d2, -1)
+    f = np.sum(d2 * r, -1)
+    c = np.sum(d1 * r, -1)
+    b = np.sum(d1 * d2, -1)
+    pa, pe = a <= SEGMENT_EPS, e <= SEGMENT_EPS
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = a * e - b * b
+        s = np.where(denom > PARALLEL_EPS * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        lo, hi = t < 0, t > 1
+        s = np.where(lo, np.clip(-c / a, 0.0, 1.0), np.where(hi, np.clip((b - c) / a, 0.0, 1.0), s))
+        t = np.clip(t, 0.0, 1.0)
+        # the degenerate cases, in the TypeScript order: both points, the first a point, the second a point
+        s_only = np.clip(-c / a, 0.0, 1.0)
+        t_only = np.clip(f / e, 0.0, 1.0)
+    s = np.where(pe, s_only, s)
+    t = np.where(pe, 0.0, t)
+    s = np.where(pa, 0.0, s)
+    t = np.where(pa, np.where(pe, 0.0, t_only), t)
+    v = r + d1 * s[..., None] - d2 * t[..., None]
+    return np.sqrt(np.sum(v * v, -1))
+
+
+_CAP_FROM = [JOINTS.index(c["from"]) for c in CAPSULES]
+_CAP_TO = [JOINTS.index(c["to"]) for c in CAPSULES]
+
+
+def _hops(a: int, b: int) -> int:
+    def up(j):
+        path = []
+        while j >= 0:
+            path.append(j)
+            j = PARENTS[j]
+        return path
+
+    pa, pb = up(a), up(b)
+    common = next(k for k in pa if k in pb)
+    return pa.index(common) + pb.index(common)
+
+
+def _penetration_pairs() -> list[tuple[int, int]]:
+    out = []
+    for i, ci in enumerate(CAPSULES):
+        for k in range(i + 1, len(CAPSULES)):
+            if ci["group"] == CAPSULES[k]["group"]:  # body-body, or one side's own limbs
+                continue
+            hops = min(_hops(x, y) for x in (_CAP_FROM[i], _CAP_TO[i]) for y in (_CAP_FROM[k], _CAP_TO[k]))
+            if hops > CAPSULE_NEIGHBOUR_HOPS:
+                out.append((i, k))
+    return out
+
+
+#: Capsule pairs ``(i, k)`` (indices into CAPSULES, i < k) tested for penetration: a limb against each body capsule
+#: and each capsule of the other side's limbs, unless their joints are within CAPSULE_NEIGHBOUR_HOPS bones.
+PENETRATION_PAIRS: list[tuple[int, int]] = _penetration_pairs()
+_HAND_INDEX = [next(i for i, c in enumerate(CAPSULES) if c["name"] == n) for n in HAND_CAPSULES]
+#: Hand-contact pairs ``(hand, other)``: the two hands, then each hand against each body capsule.
+HAND_CONTACT_PAIRS: list[tuple[int, int]] = [(_HAND_INDEX[0], _HAND_INDEX[1])] + [
+    (h, k) for h in _HAND_INDEX for k, c in enumerate(CAPSULES) if c["group"] == "body"]
+
+
+def capsule_radii(H: float) -> np.ndarray:
+    """Capsule radii ``(C,)`` cm of a character of height ``H`` cm."""
+    return np.array([c["radius"] for c in CAPSULES], dtype=np.float64) * H
+
+
+def capsule_segments(positions, H: float) -> np.ndarray:
+    """The capsules' segments ``(F, C, 2, 3)`` cm (start, end) of world positions ``(F, 22, 3)`` cm, height ``H`` cm:
+    ``from`` -> ``to`` moved on by ``extend * H`` along the unit bone direction parent(to) -> to (not where that
+    bone has no length)."""
+    p = np.asarray(positions, dtype=np.float64)
+    a = p[:, _CAP_FROM]
+    b = p[:, _CAP_TO]
+    d = b - p[:, [PARENTS[j] for j in _CAP_TO]]
+    n = np.linalg.norm(d, axis=-1, keepdims=True)
+    ext = np.array([c["extend"] for c in CAPSULES], dtype=np.float64)[None, :, None] * H
+    with np.errstate(divide="ignore", invalid="ignore"):
+        move = np.where((n > 0) & (ext != 0), d / n * ext, 0.0)
+    return np.stack([a, b + move], axis=2)
+
+
+def _pair_distances(seg: np.ndarray, pairs) -> np.ndarray:
+    i = [x for x, _ in pairs]
+    k = [y for _, y in pairs]
+    return segment_distance(seg[:, i, 0], seg[:, i, 1], seg[:, k, 0], seg[:, k, 1])  # (F, P)
+
+
+def penetration_depths(positions, H: float) -> np.ndarray:
+    """Per frame the deepest ``max(0, r1 + r2 - d)`` over PENETRATION_PAIRS: ``(F,)`` cm; positions ``(F, 22, 3)``."""
+    p = np.asarray(positions, dtype=np.float64)
+    if p.shape[0] == 0:
+        return np.zeros(0)
+    r = capsule_radii(H)
+    need = np.array([r[i] + r[k] for i, k in PENETRATION_PAIRS])
+    return np.maximum(0.0, (need - _pair_distances(capsule_segments(p, H), PENETRATION_PAIRS)).max(axis=1))
+
+
+def penetration_metrics(positions, H: float) -> dict:
+    """``{meanCm, maxCm, frameFrac}`` of ``penetration_depths``: mean and max over frames (cm), fraction of frames
+    with depth > 0 (0 for an empty clip); positions ``(F, 22, 3)`` cm, H cm."""
+    d = penetration_depths(positions, H)
+    if not len(d):
+        return {"meanCm": 0.0, "maxCm": 0.0, "frameFrac": 0.0}
+    return {"meanCm": float(d.mean()), "maxCm": float(d.max()), "frameFrac": float((d > 0).mean())}
+
+
+def hand_contact_metrics(positions_out, H_out: float, hip_out: float, positions_source, H_src: float,
+                         hip_src: float) -> dict:
+    """Hand-contact preservation ``{error, contactFrames, contactPairs}`` (see the module doc): positions
+    ``(F, 22, 3)`` cm of the output (height H_out, hip height hip_out, cm) and of the source; ``error`` is in hip
+    heights, None without source contacts."""
+    p = np.asarray(positions_out, dtype=np.float64)
+    s = np.asarray(positions_source, dtype=np.float64)
+    if p.shape != s.shape:
+        raise ValueError(f"hand_contact_metrics: shapes differ {p.shape} vs {s.shape}")
+    if p.shape[0] == 0:
+        return {"error": None, "contactFrames": 0, "contactPairs": 0}
+    def gaps(pos, H):
+        r = capsule_radii(H)
+        return _pair_distances(capsule_segments(pos, H), HAND_CONTACT_PAIRS) - np.array(
+            [r[i] + r[k] for i, k in HAND_CONTACT_PAIRS])
+
+    gs, go = gaps(s, H_src), gaps(p, H_out)
+    c = gs < HAND_CONTACT * H_src
+    n = int(c.sum())
+    err = float(np.abs(go / hip_out - gs / hip_src)[c].mean()) if n else None
+    return {"error": err, "contactFrames": int(c.any(axis=1).sum()), "contactPairs": n}
+
+
 def input_features(rotations, root, offsets_source, offsets_target, origin=None, root_norm: str = "height") -> np.ndarray:
     """The 223 network input channels (docs/ARCHITECTURE.md), numpy, un-normalised: ``(F, 223)``; r is in
     ``root_scale(offsets_source, root_norm)``.
@@ -328,6 +491,15 @@ def definitions() -> dict:
                             "minus the source's own mean |y - floor| over them times hipHeight(B) / hipHeight(A)",
         "kneePop": "largest frame-to-frame change (degrees) of either knee angle (thigh vs shin at the knee), "
                    "reported next to the source's",
+        "selfPenetration": "capsules on the canonical bones (" + ", ".join(
+            f"{c['name']} {c['from']}-{c['to']}" + (f" +{c['extend']:g} H" if c["extend"] else "") + f" r {c['radius']:g} H"
+            for c in CAPSULES) + "); per frame the deepest max(0, r1 + r2 - segment distance) over each limb against "
+            "the body capsules and the other side's limbs (never within " + str(CAPSULE_NEIGHBOUR_HOPS) + " bones); mean and "
+            "max over frames (cm), fraction of frames with any overlap",
+        "handContact": f"over the (frame, pair)s where the source's hand capsules are within {HAND_CONTACT:g} H(source) "
+                       "(surface gap) of each other or of a body capsule, the mean |g_out / hipHeight(B) - g_src / "
+                       "hipHeight(A)| of the signed surface gaps g = segment distance - r1 - r2 (hip heights); None "
+                       "without contacts",
     }
 
 

@@ -8,6 +8,8 @@
  * - smoothness (mean acceleration of the output / the source's, height-normalised);
  * - contact metrics against the target floor (foot penetration, below-floor fraction, contact height error) and
  *   knee pop (largest frame-to-frame knee-angle change) next to the source's;
+ * - self-contact: limb-body penetration of the capsule model (next to the source's own) and how well the source's
+ *   hand contacts are kept (src/metrics/self-contact.ts);
  * - cycle error A -> B -> A (when the method can go back);
  * - uniform-scale error on targets that are the source scaled by s (exact answer known);
  * - per-joint MSE_h (for the per-joint error figure).
@@ -16,8 +18,8 @@
  */
 import {
   BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW,
-  UNIFORM_SCALES, contactMetrics, copyRetarget, footContacts, footSkate, height, hipHeight, kneePop, motionPositions,
-  mseHLong, mseHShort, rmsError, smoothnessRatio, type Motion, type Skeleton,
+  UNIFORM_SCALES, HAND_CONTACT, contactMetrics, copyRetarget, footContacts, footSkate, handContactMetrics, height, hipHeight,
+  kneePop, motionPositions, mseHLong, mseHShort, penetrationMetrics, rmsError, smoothnessRatio, type Motion, type Skeleton,
 } from '../../src/index.js';
 
 export const J = CANONICAL_JOINTS.length;
@@ -55,6 +57,9 @@ export interface PairContext {
   refPositions: Float32Array;
   targetHeight: number;
   targetHipHeight: number;
+  sourceHipHeight: number;
+  /** Limb-body penetration of the source itself (mean over frames, cm). */
+  sourcePenetrationCm: number;
   /** hipHeight(target) / hipHeight(source): the target floor is the source's floor times this. */
   hipRatio: number;
   /** Knee pop of the source itself, degrees. */
@@ -76,7 +81,8 @@ export function pairContext(source: Motion, target: Skeleton, options: { uniform
   const skate = footSkate(sourcePositions, contacts, source.fps);
   const ctx: PairContext = {
     fps: source.fps, frames: source.frameCount, sourcePositions, sourceHeight, contacts, copy, refPositions,
-    targetHeight: height(target), targetHipHeight: hipHeight(target),
+    targetHeight: height(target), targetHipHeight: hipHeight(target), sourceHipHeight: hipHeight(source.skeleton),
+    sourcePenetrationCm: penetrationMetrics(sourcePositions, sourceHeight).meanCm,
     hipRatio: hipHeight(target) / hipHeight(source.skeleton), sourceKneePopDeg: kneePop(sourcePositions),
     sourceSkateCmPerS: skate.cmPerS, contactFrames: skate.contactFrames,
   };
@@ -106,6 +112,16 @@ export interface PairMetrics {
   knee_pop_deg: number;
   knee_pop_source_deg: number;
   knee_pop_ratio: number | null;
+  /** Limb-body penetration of the capsule model: mean and max over frames of the deepest overlap (cm), fraction of frames with any. */
+  self_penetration_cm: number;
+  self_penetration_max_cm: number;
+  self_penetration_frac: number;
+  /** The source's own mean penetration (cm, on the source skeleton). */
+  self_penetration_source_cm: number;
+  /** Hand-contact error (hip heights) over the source's hand contacts; null when the source has none. */
+  hand_contact_err: number | null;
+  /** Frames with a source hand contact. */
+  hand_contact_frames: number;
   /** MSE_h of the pose alone (every frame's root moved onto the reference's; see {@link perJointPoseMseH}). */
   mse_h_pose: number;
   /** Per-joint MSE_h (long) in canonical joint order. */
@@ -166,6 +182,8 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
   const pose = perJointPoseMseH(out, ctx.refPositions, H);
   const contact = contactMetrics(out, ctx.sourcePositions, ctx.contacts, ctx.hipRatio);
   const pop = kneePop(out);
+  const pen = penetrationMetrics(out, H);
+  const hand = handContactMetrics(out, H, ctx.targetHipHeight, ctx.sourcePositions, ctx.sourceHeight, ctx.sourceHipHeight);
   return {
     mse_h_short: mseHShort(out, ctx.refPositions, J, H),
     mse_h_long: mseHLong(out, ctx.refPositions, J, H),
@@ -183,6 +201,12 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
     knee_pop_deg: pop,
     knee_pop_source_deg: ctx.sourceKneePopDeg,
     knee_pop_ratio: ctx.sourceKneePopDeg > 0 ? pop / ctx.sourceKneePopDeg : null,
+    self_penetration_cm: pen.meanCm,
+    self_penetration_max_cm: pen.maxCm,
+    self_penetration_frac: pen.frameFrac,
+    self_penetration_source_cm: ctx.sourcePenetrationCm,
+    hand_contact_err: hand.error,
+    hand_contact_frames: hand.contactFrames,
     mse_h_pose: pose.reduce((a, b) => a + b, 0) / pose.length,
     per_joint_mse_h: perJointMseH(out, ctx.refPositions, H),
     per_joint_pose_mse_h: pose,
@@ -231,6 +255,14 @@ export interface MethodSummary {
   knee_pop_source_deg: number | null;
   knee_pop_ratio: number | null;
   knee_pop_ratio_max: number | null;
+  /** Self-penetration (cm), means over the target rows; _max_cm the largest per-row maximum; _frac the mean fraction of frames. */
+  self_penetration_cm: number | null;
+  self_penetration_max_cm: number | null;
+  self_penetration_frac: number | null;
+  self_penetration_source_cm: number | null;
+  /** Hand-contact error (hip heights), mean over the target rows with source hand contacts; those rows' contact frames, summed. */
+  hand_contact_err: number | null;
+  hand_contact_frames: number;
   /** MSE_h of the pose alone (root removed per frame), mean over the target rows. */
   mse_h_pose: number | null;
   /** Rows (pairs) averaged, and the per-joint errors averaged over them (by joint name). */
@@ -287,6 +319,12 @@ export function summariseMethods(rows: ClipRow[], methods: readonly string[]): R
       knee_pop_source_deg: meanOf(tgt.map((r) => r.knee_pop_source_deg)),
       knee_pop_ratio: meanOf(tgt.map((r) => r.knee_pop_ratio)),
       knee_pop_ratio_max: maxOf(tgt.map((r) => r.knee_pop_ratio)),
+      self_penetration_cm: meanOf(tgt.map((r) => r.self_penetration_cm)),
+      self_penetration_max_cm: maxOf(tgt.map((r) => r.self_penetration_max_cm)),
+      self_penetration_frac: meanOf(tgt.map((r) => r.self_penetration_frac)),
+      self_penetration_source_cm: meanOf(tgt.map((r) => r.self_penetration_source_cm)),
+      hand_contact_err: meanOf(tgt.map((r) => r.hand_contact_err)),
+      hand_contact_frames: tgt.reduce((a, r) => a + r.hand_contact_frames, 0),
       mse_h_pose: meanOf(tgt.map((r) => r.mse_h_pose)),
       pairs: tgt.length,
       uniform_pairs: uni.length,
@@ -301,7 +339,10 @@ export function summariseMethods(rows: ClipRow[], methods: readonly string[]): R
 
 /** Per-target (or per-clip) means of MSE_h long and foot skate for each method. */
 export function summariseBy(rows: ClipRow[], key: 'target' | 'file', methods: readonly string[]):
-  Record<string, Record<string, { mse_h_short: number | null; mse_h_long: number | null; foot_skate_cm_s: number | null; smoothness: number | null; pairs: number }>> {
+  Record<string, Record<string, {
+    mse_h_short: number | null; mse_h_long: number | null; foot_skate_cm_s: number | null; smoothness: number | null;
+    self_penetration_cm: number | null; self_penetration_max_cm: number | null; hand_contact_err: number | null; hand_contact_frames: number; pairs: number;
+  }>> {
   const out: ReturnType<typeof summariseBy> = {};
   const tgt = rows.filter((r) => r.kind === 'target');
   for (const k of [...new Set(tgt.map((r) => r[key]))]) {
@@ -314,6 +355,10 @@ export function summariseBy(rows: ClipRow[], key: 'target' | 'file', methods: re
         mse_h_long: meanOf(sel.map((r) => r.mse_h_long)),
         foot_skate_cm_s: meanOf(sel.filter((r) => r.contact_frames > 0).map((r) => r.foot_skate_cm_s)),
         smoothness: meanOf(sel.map((r) => r.smoothness)),
+        self_penetration_cm: meanOf(sel.map((r) => r.self_penetration_cm)),
+        self_penetration_max_cm: maxOf(sel.map((r) => r.self_penetration_max_cm)),
+        hand_contact_err: meanOf(sel.map((r) => r.hand_contact_err)),
+        hand_contact_frames: sel.reduce((a, r) => a + r.hand_contact_frames, 0),
         pairs: sel.length,
       };
     }
@@ -337,6 +382,8 @@ export function definitions(): Record<string, string | number> {
     foot_below_floor_frac: `fraction of the source's (joint, frame) contacts where the output's joint is more than ${BELOW_FLOOR_TOLERANCE_CM} cm below the target floor; _max: the largest over rows`,
     contact_height_err_cm: 'mean |y - target floor| of the output\'s contacting joints over the source\'s contacts minus the source\'s own mean |y - floor| x hipHeight(target) / hipHeight(source), cm',
     knee_pop_deg: 'largest frame-to-frame change of either knee angle (thigh vs shin), degrees; _source_deg: the same of the source; _ratio: output / source (_max: largest over rows)',
+    self_penetration_cm: 'capsules on the canonical bones (contract/protocol.json evaluation.selfContact: segment from -> to, radius x H(target)); per frame the deepest max(0, r1 + r2 - segment distance) over the tested pairs (a limb against each body capsule and the other side\'s limbs, never neighbours), mean over frames, cm; _max_cm the largest frame (methods.*: the largest row); _frac the fraction of frames with any overlap; _source_cm the source\'s own on its skeleton',
+    hand_contact_err: `over the (frame, pair)s where the source's hand capsule is within ${HAND_CONTACT} H(source) of the other hand or a body capsule (surface gap), the mean |g_out / hipHeight(target) - g_src / hipHeight(source)| of the signed surface gaps g = segment distance - r1 - r2 (each character's radii x its own H), hip heights; null when the source has none; _frames: frames with a source hand contact`,
     averages: 'methods.*: means over the target rows (uniform rows only for uniform_scale_err); foot skate over rows with contact frames',
     short_window: SHORT_WINDOW,
   };

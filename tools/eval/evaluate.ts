@@ -545,7 +545,7 @@ export async function main(argv: string[]): Promise<number> {
       const keep = values['plots-data'] as string | undefined;
       const tmp = keep ? null : mkdtempSync(join(tmpdir(), 'tdcn-plots-'));
       const dataPath = keep ?? join(tmp!, 'plots.json');
-      writeFileSync(dataPath, JSON.stringify({ model: rest.model, methods: rest.methods, plots }) + '\n');
+      writeFileSync(dataPath, JSON.stringify({ model: rest.model, methods: rest.methods, per_target: rest.per_target, plots }) + '\n');
       const r = spawnSync(python(), [join(REPO, 'tools', 'eval', 'plots.py'), '--data', dataPath, '--out-dir', plotsDir], {
         stdio: ['ignore', 'inherit', 'inherit'], env: { ...process.env, OMP_WAIT_POLICY: 'PASSIVE', MPLBACKEND: 'Agg' },
       });

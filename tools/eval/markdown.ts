@@ -31,6 +31,12 @@ export function markdownTables(report: {
     const s = report.methods[m];
     lines.push(`| ${m} | ${fmt(s.foot_penetration_cm)} / ${fmt(s.foot_penetration_max_cm)} | ${fmt(s.foot_below_floor_frac)} / ${fmt(s.foot_below_floor_frac_max)} | ${fmt(s.contact_height_err_cm)} | ${fmt(s.knee_pop_deg)} (${fmt(s.knee_pop_source_deg)}) | ${fmt(s.knee_pop_ratio)} / ${fmt(s.knee_pop_ratio_max)} |`);
   }
+  lines.push('', '| method | self-penetration cm mean / max (source) | frames penetrating | hand-contact err (hip heights) | hand-contact frames |');
+  lines.push('|---|---|---|---|---|');
+  for (const m of methods) {
+    const s = report.methods[m];
+    lines.push(`| ${m} | ${fmt(s.self_penetration_cm)} / ${fmt(s.self_penetration_max_cm)} (${fmt(s.self_penetration_source_cm)}) | ${fmt(s.self_penetration_frac)} | ${fmt(s.hand_contact_err)} | ${s.hand_contact_frames} |`);
+  }
   const table = (key: 'target' | 'file', title: string) => {
     const by = summariseBy(report.clips, key, methods);
     lines.push('', `| ${title} | ${methods.map((m) => `${m} MSE_h short / long`).join(' | ')} | ${methods.map((m) => `${m} skate`).join(' | ')} |`);
@@ -40,6 +46,12 @@ export function markdownTables(report: {
     }
   };
   table('target', 'target');
+  const byTarget = summariseBy(report.clips, 'target', methods);
+  lines.push('', `| target | ${methods.map((m) => `${m} self-penetration cm mean / max`).join(' | ')} | ${methods.map((m) => `${m} hand-contact err`).join(' | ')} |`);
+  lines.push(`|---|${methods.map(() => '---|').join('')}${methods.map(() => '---|').join('')}`);
+  for (const [k, v] of Object.entries(byTarget)) {
+    lines.push(`| ${k} | ${methods.map((m) => (v[m] ? `${fmt(v[m].self_penetration_cm)} / ${fmt(v[m].self_penetration_max_cm)}` : '-')).join(' | ')} | ${methods.map((m) => fmt(v[m]?.hand_contact_err)).join(' | ')} |`);
+  }
   table('file', 'clip');
   const uni = report.clips.filter((r) => r.kind === 'uniform');
   if (uni.length) {
@@ -52,6 +64,6 @@ export function markdownTables(report: {
     lines.push('', 'skipped:');
     for (const s of report.skipped) lines.push(`- ${s.file}${s.target ? ` -> ${s.target}` : ''}${s.method ? ` (${s.method})` : ''}: ${s.reason}`);
   }
-  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source.');
+  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source; self-penetration: the deepest capsule overlap per frame (cm; the source\'s own in brackets); hand-contact err: |d / hip height| error over the source\'s hand contacts.');
   return lines.join('\n');
 }

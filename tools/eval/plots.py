@@ -13,6 +13,9 @@ trajectories, the foot heights and the source's foot contacts. Writes:
 - ``eval-per-joint-error.png``: MSE_h per joint (cm, against the copy reference), averaged over every
   (clip, target) pair, per method; and the same for the pose alone (every frame's root moved onto the copy's),
   which separates drift of the root trajectory from errors of the pose.
+- ``eval-self-contact.png``: per target and method, the limb-body penetration (mean over frames of the deepest
+  capsule overlap, cm; the largest frame as a tick) and the hand-contact error (hip heights, over the source's
+  hand contacts; targets without any are left empty), from the report's ``per_target``.
 """
 
 from __future__ import annotations
@@ -134,6 +137,33 @@ def per_joint(methods: dict, model: dict | None, out: Path) -> Path:
     return _save(fig, out / "eval-per-joint-error.png", f"Per-joint error against the copy reference, mean over (clip, target) pairs; {_model_note(model)}", dpi=100)
 
 
+def self_contact(per_target: dict, model: dict | None, out: Path) -> Path:
+    targets = list(per_target)
+    shown = _methods({m: 1 for t in targets for m in per_target[t]})
+    fig, axes = plt.subplots(1, 2, figsize=(max(8.0, 1.6 * len(targets) + 4), 4.2), squeeze=False)
+    w = 0.8 / max(1, len(shown))
+    x = np.arange(len(targets))
+    panels = [("self_penetration_cm", "self-penetration (cm): mean over frames, tick = largest frame", "cm"),
+              ("hand_contact_err", "hand-contact error over the source's hand contacts", "hip heights")]
+    for ax, (key, title, unit) in zip(axes[0], panels):
+        for k, m in enumerate(shown):
+            xs = x + (k - (len(shown) - 1) / 2) * w
+            v = [per_target[t].get(m, {}).get(key) for t in targets]
+            v = [np.nan if a is None else a for a in v]
+            color = STYLE.get(m, {}).get("color")
+            ax.bar(xs, v, w, label=m, color=color)
+            if key == "self_penetration_cm":
+                top = [per_target[t].get(m, {}).get("self_penetration_max_cm") for t in targets]
+                top = [np.nan if a is None else a for a in top]
+                ax.plot(xs, top, "_", color=color, ms=12, mew=2)
+        ax.set_xticks(x, [t.removeprefix("preset:") for t in targets], rotation=30, ha="right", fontsize=8)
+        ax.set_ylabel(unit)
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(title, fontsize=9)
+    return _save(fig, out / "eval-self-contact.png", f"Self-contact per target, mean over clips; {_model_note(model)}", dpi=100)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, required=True, help="<report>.plots.json written by npm run evaluate")
@@ -148,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
         written.append(foot_height(data["plots"], model, args.out_dir))
     if data.get("methods"):
         written.append(per_joint(data["methods"], model, args.out_dir))
+    if data.get("per_target"):
+        written.append(self_contact(data["per_target"], model, args.out_dir))
     for p in written:
         print(f"plots: wrote {p}")
     return 0
