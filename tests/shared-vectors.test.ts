@@ -8,6 +8,7 @@ import { join } from 'node:path';
 import {
   CANONICAL_JOINTS, CANONICAL_PARENTS, buildInputFeatures, contactMetrics, copyRetarget, floorHeight, footContacts, footSkate, forwardKinematics,
   height, hipHeight, kneeAngles, kneePop, mseHLong, targetFloor, mseHShort, resampleMotion, rmsError, smoothnessRatio, type Motion, type Skeleton,
+  CAPSULES, HAND_CONTACT_PAIRS, PENETRATION_PAIRS, capsuleSegments, handContactMetrics, penetrationDepths, penetrationMetrics, segmentDistance,
 } from '../src/index.js';
 import { clipLimits } from '../src/model/bundle.js';
 import { normaliseFeatures } from '../src/model/features.js';
@@ -96,6 +97,37 @@ describe('shared test vectors (Python <-> TypeScript)', () => {
     close(kneeAngles(flat(V.mseH.positions)), (k.anglesPerturbed as number[][]).flat(), 1e-3);
     expect(kneePop(flat(V.motion.positions))).toBeCloseTo(k.motion, 2);
     expect(kneePop(flat(V.mseH.positions))).toBeCloseTo(k.perturbed, 2);
+  });
+  it('self-contact: capsules, pairs, segment distances', () => {
+    const S = V.selfContact;
+    expect(CAPSULES.map((c) => c.name)).toEqual(S.capsules);
+    expect(PENETRATION_PAIRS.map((p) => [...p])).toEqual(S.penetrationPairs);
+    expect(HAND_CONTACT_PAIRS.map((p) => [...p])).toEqual(S.handContactPairs);
+    (S.segments as number[][][]).forEach(([p1, q1, p2, q2], n) => expect(segmentDistance(p1, q1, p2, q2)).toBeCloseTo(S.d[n], 9));
+  });
+  it('self-contact: limb-body penetration of the motion', () => {
+    const m = V.selfContact.motion, pos = flat(V.motion.positions);
+    close(capsuleSegments(pos, m.H), (m.capsuleSegments as number[][][][]).flat(3), 1e-3);
+    close(penetrationDepths(pos, m.H).depth, m.depths, 1e-3);
+    const p = penetrationMetrics(pos, m.H);
+    expect(p.meanCm).toBeCloseTo(m.meanCm, 3);
+    expect(p.maxCm).toBeCloseTo(m.maxCm, 3);
+    expect(p.frameFrac).toBeCloseTo(m.frameFrac, 9);
+  });
+  it('self-contact: hand-contact preservation (a clap onto longer arms; a perturbed copy)', () => {
+    const c = V.selfContact.clap;
+    const m = handContactMetrics(flat(c.target), c.targetH, c.targetHipHeight, flat(c.source), c.H, c.hipHeight);
+    expect(m.error!).toBeCloseTo(c.error, 6);
+    expect([m.contactFrames, m.contactPairs]).toEqual([c.contactFrames, c.contactPairs]);
+    const p = penetrationMetrics(flat(c.target), c.targetH);
+    expect(p.meanCm).toBeCloseTo(c.targetPenetration.meanCm, 4);
+    expect(p.maxCm).toBeCloseTo(c.targetPenetration.maxCm, 4);
+    expect(p.frameFrac).toBeCloseTo(c.targetPenetration.frameFrac, 9);
+    const q = V.selfContact.perturbed;
+    const h = handContactMetrics(flat(V.mseH.positions), V.heightB, V.hipHeightB, flat(V.motion.positions), V.heightA, V.hipHeightA);
+    expect([h.contactFrames, h.contactPairs]).toEqual([q.contactFrames, q.contactPairs]);
+    if (q.error === null) expect(h.error).toBeNull();
+    else expect(h.error!).toBeCloseTo(q.error, 5);
   });
   it('resampling', () => {
     const r = V.resample;

@@ -20,7 +20,8 @@ def test_modules_use_the_contract():
     assert normalisation.INPUT_BLOCKS is C.INPUT_BLOCKS
     assert skeleton.JOINTS is C.JOINTS and skeleton.HEIGHT_JOINTS is C.HEIGHT_JOINTS
     for name in ("SHORT_WINDOW", "SHORT_MIN_TAIL", "FLOOR_PERCENTILE", "CONTACT_SPEED", "CONTACT_HEIGHT",
-                 "BELOW_FLOOR_TOLERANCE_CM", "UNIFORM_SCALES", "JOINTS", "PARENTS", "FOOT_JOINTS"):
+                 "BELOW_FLOOR_TOLERANCE_CM", "UNIFORM_SCALES", "JOINTS", "PARENTS", "FOOT_JOINTS", "CAPSULES",
+                 "CAPSULE_NEIGHBOUR_HOPS", "HAND_CAPSULES", "HAND_CONTACT"):
         assert getattr(metrics, name) is getattr(C, name), name
 
 
@@ -29,3 +30,14 @@ def test_protocol_file_values():
     e = doc["evaluation"]
     assert (C.SHORT_WINDOW, C.SHORT_MIN_TAIL, C.FLOOR_PERCENTILE) == (e["shortWindow"], e["shortMinTail"], e["floorPercentile"])
     assert C.UNIFORM_SCALES == tuple(e["uniformScales"])
+
+
+def test_self_contact_capsules():
+    sc = json.loads(C.PROTOCOL_PATH.read_text())["evaluation"]["selfContact"]
+    assert C.CAPSULES == sc["capsules"] and C.HAND_CONTACT == sc["handContact"]
+    assert C.CAPSULE_NEIGHBOUR_HOPS == sc["neighbourHops"]
+    names = [c["name"] for c in C.CAPSULES]
+    assert len(set(names)) == len(names) and all(h in names for h in C.HAND_CAPSULES)
+    for c in C.CAPSULES:
+        assert c["from"] in C.JOINTS and c["to"] in C.JOINTS and c["group"] in ("body", "left", "right")
+        assert 0 < c["radius"] < 0.2 and c["extend"] >= 0
