@@ -113,6 +113,7 @@ describe('shared test vectors (Python <-> TypeScript)', () => {
     expect(p.meanCm).toBeCloseTo(m.meanCm, 3);
     expect(p.maxCm).toBeCloseTo(m.maxCm, 3);
     expect(p.frameFrac).toBeCloseTo(m.frameFrac, 9);
+    expect(p.worstPair).toBe(m.worstPair);
   });
   it('self-contact: hand-contact preservation (a clap onto longer arms; a perturbed copy)', () => {
     const c = V.selfContact.clap;
@@ -123,6 +124,7 @@ describe('shared test vectors (Python <-> TypeScript)', () => {
     expect(p.meanCm).toBeCloseTo(c.targetPenetration.meanCm, 4);
     expect(p.maxCm).toBeCloseTo(c.targetPenetration.maxCm, 4);
     expect(p.frameFrac).toBeCloseTo(c.targetPenetration.frameFrac, 9);
+    expect(p.worstPair).toBe(c.targetPenetration.worstPair);
     const q = V.selfContact.perturbed;
     const h = handContactMetrics(flat(V.mseH.positions), V.heightB, V.hipHeightB, flat(V.motion.positions), V.heightA, V.hipHeightA);
     expect([h.contactFrames, h.contactPairs]).toEqual([q.contactFrames, q.contactPairs]);

@@ -412,12 +412,21 @@ def penetration_depths(positions, H: float) -> np.ndarray:
 
 
 def penetration_metrics(positions, H: float) -> dict:
-    """``{meanCm, maxCm, frameFrac}`` of ``penetration_depths``: mean and max over frames (cm), fraction of frames
-    with depth > 0 (0 for an empty clip); positions ``(F, 22, 3)`` cm, H cm."""
-    d = penetration_depths(positions, H)
-    if not len(d):
-        return {"meanCm": 0.0, "maxCm": 0.0, "frameFrac": 0.0}
-    return {"meanCm": float(d.mean()), "maxCm": float(d.max()), "frameFrac": float((d > 0).mean())}
+    """``{meanCm, maxCm, frameFrac, worstPair}`` of ``penetration_depths``: mean and max over frames (cm), fraction
+    of frames with depth > 0 (0 for an empty clip), and the pair ``name-name`` of the deepest overlap (the first
+    such frame and pair; None when nothing overlaps); positions ``(F, 22, 3)`` cm, H cm."""
+    p = np.asarray(positions, dtype=np.float64)
+    if p.shape[0] == 0:
+        return {"meanCm": 0.0, "maxCm": 0.0, "frameFrac": 0.0, "worstPair": None}
+    r = capsule_radii(H)
+    need = np.array([r[i] + r[k] for i, k in PENETRATION_PAIRS])
+    over = need - _pair_distances(capsule_segments(p, H), PENETRATION_PAIRS)  # (F, P)
+    d = np.maximum(0.0, over.max(axis=1))
+    worst = None
+    if d.max() > 0:
+        i, k = PENETRATION_PAIRS[int(np.argmax(over[int(np.argmax(d))]))]
+        worst = f"{CAPSULES[i]['name']}-{CAPSULES[k]['name']}"
+    return {"meanCm": float(d.mean()), "maxCm": float(d.max()), "frameFrac": float((d > 0).mean()), "worstPair": worst}
 
 
 def hand_contact_metrics(positions_out, H_out: float, hip_out: float, positions_source, H_src: float,

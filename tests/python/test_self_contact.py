@@ -70,7 +70,7 @@ def test_pairs_follow_the_rule():
 def test_tpose_does_not_penetrate():
     off = make_synthetic_skeleton().astype(np.float64)
     m = M.penetration_metrics(_tpose(off), height_np(off))
-    assert m == {"meanCm": 0.0, "maxCm": 0.0, "frameFrac": 0.0}
+    assert m == {"meanCm": 0.0, "maxCm": 0.0, "frameFrac": 0.0, "worstPair": None}
 
 
 def shin_case():
@@ -98,6 +98,7 @@ def test_two_shins_at_a_known_distance():
     m = M.penetration_metrics(pos, H)
     assert m["meanCm"] == pytest.approx(sum(depth) / 3, abs=1e-9)
     assert m["maxCm"] == pytest.approx(depth[1], abs=1e-9) and m["frameFrac"] == pytest.approx(2 / 3)
+    assert m["worstPair"] == "leftShin-rightShin"
 
 
 def clap_case(arm_scale: float, uniform: float = 1.0, frames: int = 21):

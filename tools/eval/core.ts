@@ -118,6 +118,8 @@ export interface PairMetrics {
   self_penetration_frac: number;
   /** The source's own mean penetration (cm, on the source skeleton). */
   self_penetration_source_cm: number;
+  /** The capsule pair (`name-name`) of the deepest frame, null when nothing overlaps. */
+  self_penetration_pair: string | null;
   /** Hand-contact error (hip heights) over the source's hand contacts; null when the source has none. */
   hand_contact_err: number | null;
   /** Frames with a source hand contact. */
@@ -205,6 +207,7 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
     self_penetration_max_cm: pen.maxCm,
     self_penetration_frac: pen.frameFrac,
     self_penetration_source_cm: ctx.sourcePenetrationCm,
+    self_penetration_pair: pen.worstPair,
     hand_contact_err: hand.error,
     hand_contact_frames: hand.contactFrames,
     mse_h_pose: pose.reduce((a, b) => a + b, 0) / pose.length,
@@ -382,7 +385,7 @@ export function definitions(): Record<string, string | number> {
     foot_below_floor_frac: `fraction of the source's (joint, frame) contacts where the output's joint is more than ${BELOW_FLOOR_TOLERANCE_CM} cm below the target floor; _max: the largest over rows`,
     contact_height_err_cm: 'mean |y - target floor| of the output\'s contacting joints over the source\'s contacts minus the source\'s own mean |y - floor| x hipHeight(target) / hipHeight(source), cm',
     knee_pop_deg: 'largest frame-to-frame change of either knee angle (thigh vs shin), degrees; _source_deg: the same of the source; _ratio: output / source (_max: largest over rows)',
-    self_penetration_cm: 'capsules on the canonical bones (contract/protocol.json evaluation.selfContact: segment from -> to, radius x H(target)); per frame the deepest max(0, r1 + r2 - segment distance) over the tested pairs (a limb against each body capsule and the other side\'s limbs, never neighbours), mean over frames, cm; _max_cm the largest frame (methods.*: the largest row); _frac the fraction of frames with any overlap; _source_cm the source\'s own on its skeleton',
+    self_penetration_cm: 'capsules on the canonical bones (contract/protocol.json evaluation.selfContact: segment from -> to, radius x H(target)); per frame the deepest max(0, r1 + r2 - segment distance) over the tested pairs (a limb against each body capsule and the other side\'s limbs, never neighbours), mean over frames, cm; _max_cm the largest frame (methods.*: the largest row); _frac the fraction of frames with any overlap; _source_cm the source\'s own on its skeleton; _pair the capsule pair of the deepest frame',
     hand_contact_err: `over the (frame, pair)s where the source's hand capsule is within ${HAND_CONTACT} H(source) of the other hand or a body capsule (surface gap), the mean |g_out / hipHeight(target) - g_src / hipHeight(source)| of the signed surface gaps g = segment distance - r1 - r2 (each character's radii x its own H), hip heights; null when the source has none; _frames: frames with a source hand contact`,
     averages: 'methods.*: means over the target rows (uniform rows only for uniform_scale_err); foot skate over rows with contact frames',
     short_window: SHORT_WINDOW,

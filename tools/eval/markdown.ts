@@ -64,6 +64,6 @@ export function markdownTables(report: {
     lines.push('', 'skipped:');
     for (const s of report.skipped) lines.push(`- ${s.file}${s.target ? ` -> ${s.target}` : ''}${s.method ? ` (${s.method})` : ''}: ${s.reason}`);
   }
-  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source; self-penetration: the deepest capsule overlap per frame (cm; the source\'s own in brackets); hand-contact err: |d / hip height| error over the source\'s hand contacts.');
+  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source; self-penetration: the deepest capsule overlap per frame (cm; the source\'s own in brackets); hand-contact err: |gap / hip height| error (capsule surface gaps, hip heights) over the source\'s hand contacts.');
   return lines.join('\n');
 }

@@ -13,9 +13,9 @@ trajectories, the foot heights and the source's foot contacts. Writes:
 - ``eval-per-joint-error.png``: MSE_h per joint (cm, against the copy reference), averaged over every
   (clip, target) pair, per method; and the same for the pose alone (every frame's root moved onto the copy's),
   which separates drift of the root trajectory from errors of the pose.
-- ``eval-self-contact.png``: per target and method, the limb-body penetration (mean over frames of the deepest
-  capsule overlap, cm; the largest frame as a tick) and the hand-contact error (hip heights, over the source's
-  hand contacts; targets without any are left empty), from the report's ``per_target``.
+- ``eval-self-contact.png``: per target and method, the limb-body penetration (mean over clips of the mean over
+  frames of the deepest capsule overlap, cm; and the largest frame over clips) and the hand-contact error (hip
+  heights, mean over clips with source hand contacts; empty without any), from the report's ``per_target``.
 """
 
 from __future__ import annotations
@@ -140,28 +140,23 @@ def per_joint(methods: dict, model: dict | None, out: Path) -> Path:
 def self_contact(per_target: dict, model: dict | None, out: Path) -> Path:
     targets = list(per_target)
     shown = _methods({m: 1 for t in targets for m in per_target[t]})
-    fig, axes = plt.subplots(1, 2, figsize=(max(8.0, 1.6 * len(targets) + 4), 4.2), squeeze=False)
+    panels = [("self_penetration_cm", "self-penetration, mean over frames of the deepest overlap", "cm"),
+              ("self_penetration_max_cm", "self-penetration, largest frame", "cm"),
+              ("hand_contact_err", "hand-contact error over the source's hand contacts", "hip heights")]
+    fig, axes = plt.subplots(1, len(panels), figsize=(max(10.0, 2.0 * len(targets) + 6), 4.2), squeeze=False)
     w = 0.8 / max(1, len(shown))
     x = np.arange(len(targets))
-    panels = [("self_penetration_cm", "self-penetration (cm): mean over frames, tick = largest frame", "cm"),
-              ("hand_contact_err", "hand-contact error over the source's hand contacts", "hip heights")]
     for ax, (key, title, unit) in zip(axes[0], panels):
         for k, m in enumerate(shown):
-            xs = x + (k - (len(shown) - 1) / 2) * w
             v = [per_target[t].get(m, {}).get(key) for t in targets]
-            v = [np.nan if a is None else a for a in v]
-            color = STYLE.get(m, {}).get("color")
-            ax.bar(xs, v, w, label=m, color=color)
-            if key == "self_penetration_cm":
-                top = [per_target[t].get(m, {}).get("self_penetration_max_cm") for t in targets]
-                top = [np.nan if a is None else a for a in top]
-                ax.plot(xs, top, "_", color=color, ms=12, mew=2)
+            ax.bar(x + (k - (len(shown) - 1) / 2) * w, [np.nan if a is None else a for a in v], w, label=m,
+                   color=STYLE.get(m, {}).get("color"))
         ax.set_xticks(x, [t.removeprefix("preset:") for t in targets], rotation=30, ha="right", fontsize=8)
         ax.set_ylabel(unit)
         ax.grid(axis="y", alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_title(title, fontsize=9)
-    return _save(fig, out / "eval-self-contact.png", f"Self-contact per target, mean over clips; {_model_note(model)}", dpi=100)
+    return _save(fig, out / "eval-self-contact.png", f"Self-contact per target, over clips; {_model_note(model)}", dpi=100)
 
 
 def main(argv: list[str] | None = None) -> int:
