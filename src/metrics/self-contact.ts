@@ -24,7 +24,8 @@ export interface PenetrationMetrics {
 
 /**
  * Per frame the deepest capsule-capsule overlap `max(0, r1 + r2 - d)` over {@link PENETRATION_PAIRS} (d: the
- * distance between the two capsules' segments, radii `radius * H`): `[F]` cm.
+ * distance between the two capsules' segments, radii `radius * H`): `depth` `[F]` cm, and `pair` `[F]` the index
+ * into PENETRATION_PAIRS of the first deepest pair (-1 where nothing overlaps).
  * @param positions world positions `[F, 22, 3]`, cm
  * @param H the character's height, cm
  */
