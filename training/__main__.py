@@ -5,6 +5,7 @@ Commands:
   prepare   BVH files -> canonical clips at the model fps (training/data/prepared/*.npz + index.json)
   train     train the generator (training/train.py)
   export    checkpoint -> public/models/<name>/{model.onnx, model.json, MODEL_CARD.md}
+  export-stream  a bundle's model.onnx -> model-stream.onnx, the streaming step graph (training/stream.py)
   evaluate  the evaluation protocol on the validation split, network vs the copy baseline
   renormalise  apply the input-normalisation rule (std floor, clamp) to an exported bundle, no retraining
   evalset   link the files a config never trains on into one folder (for `npm run evaluate`)
@@ -44,6 +45,12 @@ def _export(argv):
     return main_export(argv)
 
 
+def _export_stream(argv):
+    from .stream import main_export_stream
+
+    return main_export_stream(argv)
+
+
 def _evaluate(argv):
     from .evaluate import main_evaluate
 
@@ -62,7 +69,7 @@ def _evalset(argv):
     return main_evalset(argv)
 
 
-COMMANDS = {"evalset": _evalset, "fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "evaluate": _evaluate,
+COMMANDS = {"evalset": _evalset, "fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "export-stream": _export_stream, "evaluate": _evaluate,
             "renormalise": _renormalise}
 
 

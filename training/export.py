@@ -395,8 +395,10 @@ def copy_log_until(src: Path, dst: Path, steps: int | None) -> None:
 def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_path: Path | None = None,
                  sources: Path = DEFAULT_SOURCES, prepared: Path = DEFAULT_PREPARED, quiet: bool = False,
                  ablation_path: Path | None = None, rule_path: Path | None = None, rule_model: str | None = None,
-                 notes: list[str] | None = None) -> Path:
-    """Write ``out/name/`` (module doc) from a training checkpoint; returns the folder. ExportError on failure."""
+                 notes: list[str] | None = None, stream: bool = False) -> Path:
+    """Write ``out/name/`` (module doc) from a training checkpoint; returns the folder. ExportError on failure.
+    ``stream``: also write the streaming step graph ``model-stream.onnx`` (training/stream.py), built from the
+    model.onnx just written and checked against it, and list it in model.json's ``stream``."""
     from .model import load_generator
 
     checkpoint = Path(checkpoint)
@@ -468,6 +470,13 @@ def export_model(checkpoint: Path, name: str, out: Path = DEFAULT_OUT, metrics_p
     (dest / "MODEL_CARD.md").write_text(build_model_card(meta, log, metrics, curve is not None, checkpoint, ablation, rule))
     if not quiet:
         print(f"export: wrote {dest}/model.onnx, model.json, parity.json, MODEL_CARD.md" + (", loss_curve.png" if curve else ""))
+    if stream:
+        from .stream import StreamExportError, export_stream
+
+        try:
+            export_stream(dest, quiet=quiet)
+        except StreamExportError as e:
+            raise ExportError(f"stream graph: {e}") from e
     return dest
 
 
@@ -485,6 +494,8 @@ def main_export(argv: list[str] | None = None) -> int:
     ap.add_argument("--rule", type=Path, default=None, help="scripts/shipping_rule.py --json output: the card's rule section")
     ap.add_argument("--rule-model", default=None, help="this model's name in --rule (default: --name)")
     ap.add_argument("--note", action="append", default=[], help="a paragraph under the rule section (repeatable)")
+    ap.add_argument("--stream", action="store_true",
+                    help="also write model-stream.onnx, the streaming step graph (training/stream.py), listed in model.json")
     args = ap.parse_args(argv)
     import torch
 
@@ -494,7 +505,8 @@ def main_export(argv: list[str] | None = None) -> int:
         return 1
     try:
         export_model(args.checkpoint, args.name, args.out, args.metrics, args.sources, args.prepared,
-                     ablation_path=args.ablation_metrics, rule_path=args.rule, rule_model=args.rule_model, notes=args.note)
+                     ablation_path=args.ablation_metrics, rule_path=args.rule, rule_model=args.rule_model, notes=args.note,
+                     stream=args.stream)
     except ExportError as e:
         print(f"export failed: {e}", file=sys.stderr)
         return 1

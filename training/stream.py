@@ -1,0 +1,241 @@
+"""The streaming step graph of a TDCN (docs/ARCHITECTURE.md, "Streaming"): one input frame in, one output frame
+out, with each layer's past activations carried as state tensors, so the work per frame does not grow with
+the window or the clip.
+
+Built from a full graph's ONNX (``model.onnx`` as ``training/export.py`` writes it, or the tiny fixture): its nine
+Conv nodes in graph order are the expand conv (k=3, d=1), three residual blocks (dilated k=3 conv, pointwise
+conv), the extra conv and the head; the LeakyRelu slope is read from the graph; the input skip (``q_std``,
+``q_mean``, ``r_std``, ``r_mean`` initializers) is carried over when present. The weights are the full graph's
+initializers, copied bit for bit, so the step graph of a shipped bundle is that bundle's network.
+
+Step graph ``model-stream.onnx`` (opset 17, float32, batch 1):
+  inputs  ``x`` ``[1, 1, C_in]`` (one normalised frame), ``s0`` ``[1, C_in, 2]`` (the expand conv's last 2
+          inputs), ``s1..s3`` ``[1, W, 2 d_i]`` (each dilated conv's last ``2 d_i`` inputs), and with the input
+          skip ``sx`` ``[1, padRight, C_in]`` (the last padRight input frames; absent when padRight is 0);
+  outputs ``y`` ``[1, 1, C_out]`` and ``s0_next``.. (the states after this frame).
+After frames ``0..n`` of the (edge-padded) input, ``y`` is the full graph's output centred on frame
+``n - padRight``; it is valid once ``n >= receptiveField - 1`` (the zero initial states have left every layer).
+
+``build_stream_onnx`` checks the step graph against the full graph in onnxruntime before returning (a parity
+input of 200 frames fed frame by frame).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+STREAM_FILE = "model-stream.onnx"
+STREAM_PARITY_TOL = 1e-5
+
+
+class StreamExportError(RuntimeError):
+    """The full graph does not have the TDCN structure, or the step graph does not reproduce it."""
+
+
+def _full_graph_parts(model) -> dict:
+    """The conv weights, dilations, slope and input skip of a full TDCN graph."""
+    from onnx import numpy_helper
+
+    init = {i.name: numpy_helper.to_array(i) for i in model.graph.initializer}
+    convs, alpha = [], None
+    for n in model.graph.node:
+        attrs = {a.name: a for a in n.attribute}
+        if n.op_type == "Constant" and "value" in attrs:  # the exporter may hold (deduplicated) weights as Constants
+            init[n.output[0]] = numpy_helper.to_array(attrs["value"].t)
+        if n.op_type == "Conv":
+            if len(n.input) < 3 or n.input[1] not in init or n.input[2] not in init:
+                raise StreamExportError(f"Conv {n.name or n.output[0]} has no weight/bias initializers")
+            dil = list(attrs["dilations"].ints) if "dilations" in attrs else [1]
+            convs.append({"w": init[n.input[1]].astype(np.float32), "b": init[n.input[2]].astype(np.float32),
+                          "d": int(dil[0])})
+        elif n.op_type == "LeakyRelu" and alpha is None:
+            alpha = float(attrs["alpha"].f) if "alpha" in attrs else 0.01
+    if len(convs) != 9:
+        raise StreamExportError(f"expected the TDCN's 9 convolutions, found {len(convs)}")
+    expand, blocks, extra, head = convs[0], [(convs[1 + 2 * i], convs[2 + 2 * i]) for i in range(3)], convs[7], convs[8]
+    if expand["w"].shape[2] != 3 or expand["d"] != 1 or any(b[0]["w"].shape[2] != 3 or b[1]["w"].shape[2] != 1 for b in blocks):
+        raise StreamExportError("the convolutions are not Conv(k=3, d=1) then blocks [Conv(k=3, d), Conv(k=1)]")
+    skip = None
+    if all(k in init for k in ("q_std", "q_mean", "r_std", "r_mean")):
+        skip = {k: init[k].astype(np.float32) for k in ("q_std", "q_mean", "r_std", "r_mean")}
+    return {"expand": expand, "blocks": blocks, "extra": extra, "head": head, "alpha": alpha or 0.01, "skip": skip}
+
+
+def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 154), r_slice=(154, 157)):
+    """The step graph (module doc) of the full graph ``full_model`` (an ``onnx.ModelProto``); returns
+    ``(model, states)`` with ``states`` the list of ``{"input", "output", "shape"}`` for model.json."""
+    from onnx import TensorProto, helper, numpy_helper
+
+    p = _full_graph_parts(full_model)
+    cin = int(p["expand"]["w"].shape[1])
+    width = int(p["expand"]["w"].shape[0])
+    cout = int(p["head"]["w"].shape[0])
+    dil = [int(b[0]["d"]) for b in p["blocks"]]
+    rf = 1 + 2 * (1 + sum(dil))
+    if pad_left + pad_right + 1 != rf:
+        raise StreamExportError(f"padLeft + padRight + 1 = {pad_left + pad_right + 1} but the graph's receptive field is {rf}")
+    causal = pad_right == 0
+    nodes, inits, inputs, outputs, states = [], [], [], [], []
+    counter = [0]
+
+    def const(name, arr, dtype=None):
+        arr = np.asarray(arr, dtype=dtype)
+        inits.append(numpy_helper.from_array(arr, name))
+        return name
+
+    def node(op, ins, **attrs):
+        counter[0] += 1
+        out = f"{op.lower()}_{counter[0]}"
+        nodes.append(helper.make_node(op, ins, [out], **attrs))
+        return out
+
+    def slice_t(x, start, end, axis=2):
+        return node("Slice", [x, const(f"sl_{counter[0]}_s", [start], np.int64), const(f"sl_{counter[0]}_e", [end], np.int64),
+                              const(f"sl_{counter[0]}_a", [axis], np.int64)])
+
+    def state(name, shape):
+        inputs.append(helper.make_tensor_value_info(name, TensorProto.FLOAT, shape))
+        outputs.append(helper.make_tensor_value_info(f"{name}_next", TensorProto.FLOAT, shape))
+        states.append({"input": name, "output": f"{name}_next", "shape": list(shape)})
+        return name
+
+    def conv(x, c, tag):
+        w = const(f"{tag}.weight", c["w"])
+        b = const(f"{tag}.bias", c["b"])
+        k = int(c["w"].shape[2])
+        return node("Conv", [x, w, b], dilations=[c["d"]], kernel_shape=[k], pads=[0, 0], strides=[1], group=1)
+
+    def act(x):
+        return node("LeakyRelu", [x], alpha=p["alpha"])
+
+    def ring_conv(h, c, reach, tag):
+        """Conv over (state of `reach` past frames, h): returns (conv output, the window), writes the new state."""
+        s = state(f"s{len(states)}", [1, int(c["w"].shape[1]), reach])
+        win = node("Concat", [s, h], axis=2)  # [1, C, reach + 1]
+        nodes.append(helper.make_node("Slice", [win, const(f"{s}_st", [1], np.int64), const(f"{s}_en", [reach + 1], np.int64),
+                                                const(f"{s}_ax", [2], np.int64)], [f"{s}_next"]))
+        return conv(win, c, tag), win
+
+    inputs.append(helper.make_tensor_value_info("x", TensorProto.FLOAT, [1, 1, cin]))
+    xt = node("Transpose", ["x"], perm=[0, 2, 1])  # [1, C_in, 1]
+    h, _ = ring_conv(xt, p["expand"], 2, "expand.conv")
+    h = act(h)
+    for i, (dc, pc) in enumerate(p["blocks"]):
+        d = int(dc["d"])
+        z, win = ring_conv(h, dc, 2 * d, f"blocks.{i}.dilated.conv")
+        res = h if causal else slice_t(win, d, d + 1)  # the centre frame of the block's window
+        z = act(conv(act(z), pc, f"blocks.{i}.pointwise.conv"))
+        h = node("Add", [res, z])
+    h = act(conv(h, p["extra"], "extra.conv"))
+    y = node("Transpose", [conv(h, p["head"], "head")], perm=[0, 2, 1])  # [1, 1, C_out]
+    if p["skip"] is not None:
+        if pad_right > 0:
+            sx = state(f"s{len(states)}", [1, pad_right, cin])
+            xs = node("Concat", [sx, "x"], axis=1)  # [1, padRight + 1, C_in]
+            nodes.append(helper.make_node("Slice", [xs, const("sx_st", [1], np.int64), const("sx_en", [pad_right + 1], np.int64),
+                                                    const("sx_ax", [1], np.int64)], [f"{sx}_next"]))
+            xc = slice_t(xs, 0, 1, axis=1)
+        else:
+            xc = "x"
+        q = node("Add", [node("Mul", [slice_t(xc, q_slice[0], q_slice[1]), const("q_std", p["skip"]["q_std"])]),
+                         const("q_mean", p["skip"]["q_mean"])])
+        r = node("Add", [node("Mul", [slice_t(xc, r_slice[0], r_slice[1]), const("r_std", p["skip"]["r_std"])]),
+                         const("r_mean", p["skip"]["r_mean"])])
+        y = node("Add", [y, node("Concat", [q, r], axis=2)])
+    nodes.append(helper.make_node("Identity", [y], ["y"]))
+    outs = [helper.make_tensor_value_info("y", TensorProto.FLOAT, [1, 1, cout])] + outputs
+    graph = helper.make_graph(nodes, "tdcn_stream_step", inputs, outs, inits)
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="tdcn-retarget")
+    model.ir_version = min(model.ir_version, 8)
+    import onnx
+
+    onnx.checker.check_model(model)
+    del width
+    return model, states
+
+
+def run_stream(sess, states: list[dict], frames: np.ndarray) -> np.ndarray:
+    """Feed ``frames`` ``[L, C_in]`` through a step session from zero states; returns every ``y`` ``[L, C_out]``."""
+    st = {s["input"]: np.zeros(s["shape"], np.float32) for s in states}
+    names = ["y"] + [s["output"] for s in states]
+    ys = []
+    for t in range(frames.shape[0]):
+        outs = sess.run(names, {"x": frames[t : t + 1][None].astype(np.float32), **st})
+        ys.append(outs[0][0, 0])
+        st = {s["input"]: o for s, o in zip(states, outs[1:])}
+    return np.stack(ys)
+
+
+def check_stream(full_bytes: bytes, stream_bytes: bytes, states: list[dict], pad_left: int, pad_right: int,
+                 T: int = 120, seed: int = 0) -> tuple[float, float]:
+    """``(max abs difference, max(1, max |y|))`` between the step graph fed frame by frame and the full graph on
+    a random input of ``T + pad_left + pad_right`` frames (onnxruntime, CPU, one thread)."""
+    import onnxruntime as ort
+
+    so = ort.SessionOptions()
+    so.intra_op_num_threads = 1
+    so.inter_op_num_threads = 1
+    full = ort.InferenceSession(full_bytes, so, providers=["CPUExecutionProvider"])
+    step = ort.InferenceSession(stream_bytes, so, providers=["CPUExecutionProvider"])
+    cin = full.get_inputs()[0].shape[2]
+    x = np.random.default_rng(seed).standard_normal((T + pad_left + pad_right, int(cin))).astype(np.float32)
+    ref = full.run(None, {full.get_inputs()[0].name: x[None]})[0][0]  # [T, C_out]
+    ys = run_stream(step, states, x)[pad_left + pad_right :]
+    if ys.shape != ref.shape:
+        raise StreamExportError(f"step graph gave {ys.shape} frames, the full graph {ref.shape}")
+    return float(np.abs(ys - ref).max()), max(1.0, float(np.abs(ref).max()))
+
+
+def export_stream(bundle_dir: Path, quiet: bool = False) -> dict:
+    """Write ``model-stream.onnx`` beside ``bundle_dir``'s model.onnx, built from its initializers, after the
+    parity check; add ``stream`` to its model.json. Returns the ``stream`` entry."""
+    import hashlib
+
+    import onnx
+
+    bundle_dir = Path(bundle_dir)
+    meta_path = bundle_dir / "model.json"
+    meta = json.loads(meta_path.read_text())
+    pl = int(meta.get("padLeft", meta["pad"]))
+    pr = int(meta.get("padRight", meta["pad"]))
+    full_path = bundle_dir / meta["onnx"]["file"]
+    full_bytes = full_path.read_bytes()
+    model, states = build_stream_model(onnx.load_from_string(full_bytes), pl, pr)
+    stream_bytes = model.SerializeToString()
+    err, scale = check_stream(full_bytes, stream_bytes, states, pl, pr)
+    if not err <= STREAM_PARITY_TOL * scale:
+        raise StreamExportError(f"the step graph differs from {full_path} by {err:.3g} "
+                                f"(tolerance {STREAM_PARITY_TOL} x {scale:.3g}); nothing written")
+    (bundle_dir / STREAM_FILE).write_bytes(stream_bytes)
+    entry = {
+        "file": STREAM_FILE, "input": "x", "output": "y", "states": states, "delay": pr, "opset": 17,
+        "builtFrom": {"file": meta["onnx"]["file"], "sha256": hashlib.sha256(full_bytes).hexdigest()},
+        "parityMaxAbsDiff": err, "sha256": hashlib.sha256(stream_bytes).hexdigest(),
+    }
+    meta["stream"] = entry
+    from .export import dumps_compact
+
+    meta_path.write_text(dumps_compact(meta) + "\n")
+    if not quiet:
+        print(f"export: wrote {bundle_dir / STREAM_FILE} (step graph; max abs diff to the full graph {err:.2e})")
+    return entry
+
+
+def main_export_stream(argv: list[str] | None = None) -> int:
+    """``python -m training export-stream --bundle DIR``; returns the exit status."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m training export-stream",
+                                 description="a bundle's model.onnx -> model-stream.onnx (the streaming step graph)")
+    ap.add_argument("--bundle", type=Path, required=True, help="bundle folder (model.json, model.onnx)")
+    args = ap.parse_args(argv)
+    try:
+        export_stream(args.bundle)
+    except (StreamExportError, OSError, KeyError, ValueError) as e:
+        print(f"export-stream failed: {e}", file=sys.stderr)
+        return 1
+    return 0
