@@ -33,10 +33,24 @@ export interface ModelMeta {
   parents: number[];
   /** Frame rate the model runs at. */
   fps: number;
-  /** Receptive field in frames, `2 * pad + 1`. */
+  /** Receptive field in frames, `padLeft + padRight + 1`. */
   receptiveField: number;
-  /** Context frames the graph consumes on each side of a window. */
+  /**
+   * Context frames per side for a centred model (`padLeft`, which equals `padRight`); for a causal model it is
+   * `padLeft`, kept for readers of format 1 from before `padLeft`/`padRight`.
+   */
   pad: number;
+  /** Context frames the graph consumes before each output frame (model.json `padLeft`; `pad` when absent). */
+  padLeft: number;
+  /**
+   * Context frames the graph consumes after each output frame, i.e. the future one output frame needs (model.json
+   * `padRight`; `pad` when absent; 0 for a causal model).
+   */
+  padRight: number;
+  /** True for a causal model: output t sees only input frames <= t (`padRight` is 0). Default false. */
+  causal: boolean;
+  /** The streaming step graph, when the bundle has one (docs/ARCHITECTURE.md, "Streaming"). */
+  stream?: StreamMeta;
   /** Per-frame input channels in order: p (3J), q (4J), r (3), s (3J). */
   inputBlocks: FeatureBlock[];
   /** Per-frame output channels in order: q (4J), r (3). */
@@ -79,6 +93,29 @@ export interface ModelMeta {
   [key: string]: unknown;
 }
 
+/** One state tensor of the streaming step graph: fed as `input`, read back after each frame as `output`. */
+export interface StreamState {
+  input: string;
+  output: string;
+  /** `[1, channels, frames]` (or `[1, frames, channels]` for the input-skip delay line), all positive. */
+  shape: number[];
+}
+
+/** model.json `stream`: the step graph `model-stream.onnx` (one frame in, one frame out, with state). */
+export interface StreamMeta {
+  file: string;
+  /** One normalised input frame `[1, 1, C_in]`. */
+  input: string;
+  /** One output frame `[1, 1, C_out]`, centred `delay` frames before the newest input. */
+  output: string;
+  states: StreamState[];
+  /** Frames between the newest input and the output frame: `padRight`. */
+  delay: number;
+  opset?: number;
+  sha256?: string;
+  [key: string]: unknown;
+}
+
 /** A loaded, validated model bundle. */
 export interface ModelBundle {
   meta: ModelMeta;
@@ -96,6 +133,19 @@ export interface ModelBundle {
   outputChannels: number;
   /** Where the ONNX file was read from (`<dir>/model.onnx`, or its name for a bundle given as bytes), for messages. */
   onnxLocation: string;
+  /** The step graph's bytes (model.json `stream.file`), when loaded with `{ stream: true }` and the bundle has one. */
+  streamOnnx?: Uint8Array;
+  /** Where the step graph was read from, for messages. */
+  streamLocation?: string;
+}
+
+/** Options of {@link loadBundle}. */
+export interface LoadBundleOptions {
+  /**
+   * Also read the streaming step graph named by model.json `stream` (for `createStreamRetargeter`); default
+   * false, so pages and batch tools do not fetch it. A bundle without `stream` loads as before.
+   */
+  stream?: boolean;
 }
 
 /** Thrown when model.json does not follow the schema; the message names the field. */
@@ -110,7 +160,7 @@ export class BundleError extends Error {
 }
 
 /** Where a bundle comes from: a directory URL/path, or the parsed (or raw) model.json with the ONNX bytes. */
-export type BundleSource = string | { json: unknown; onnx: Uint8Array | ArrayBuffer };
+export type BundleSource = string | { json: unknown; onnx: Uint8Array | ArrayBuffer; streamOnnx?: Uint8Array | ArrayBuffer };
 
 const isObject = (v: unknown): v is Record<string, unknown> =>
   typeof v === 'object' && v !== null && !Array.isArray(v);
@@ -182,6 +232,36 @@ function sameList(a: readonly unknown[], b: readonly unknown[]): boolean {
   return a.length === b.length && a.every((v, i) => v === b[i]);
 }
 
+function relativeFile(file: string, path: string): void {
+  if (/^[a-z][a-z0-9+.-]*:/i.test(file) || file.startsWith('/') || file.split(/[\\/]/).includes('..')) {
+    fail(path, `must be a file name relative to the bundle directory, got "${file}"`);
+  }
+}
+
+function validateStream(v: unknown, padRight: number): void {
+  if (!isObject(v)) fail('stream', 'must be an object {file, input, output, states, delay}');
+  relativeFile(str(v, 'file', 'stream.file'), 'stream.file');
+  str(v, 'input', 'stream.input');
+  str(v, 'output', 'stream.output');
+  const delay = int(v, 'delay', 'stream.delay', 0);
+  if (delay !== padRight) fail('stream.delay', `must equal padRight (${padRight}), got ${delay}`);
+  const states = get(v, 'states', 'stream.states');
+  if (!Array.isArray(states)) fail('stream.states', 'must be an array of {input, output, shape}');
+  states.forEach((st, i) => {
+    const path = `stream.states[${i}]`;
+    if (!isObject(st)) fail(path, 'must be an object {input, output, shape}');
+    str(st, 'input', `${path}.input`);
+    str(st, 'output', `${path}.output`);
+    const shape = get(st, 'shape', `${path}.shape`);
+    if (!Array.isArray(shape) || shape.length !== 3 || shape.some((d) => !Number.isInteger(d) || d < 1) || shape[0] !== 1) {
+      fail(`${path}.shape`, 'must be [1, a, b] with positive integers');
+    }
+  });
+  if (v.sha256 !== undefined && (typeof v.sha256 !== 'string' || !/^[0-9a-f]{64}$/i.test(v.sha256))) {
+    fail('stream.sha256', 'must be 64 hex digits when given');
+  }
+}
+
 /**
  * Validate parsed model.json against format version 1 and the canonical skeleton.
  * @param json the parsed model.json (or its text).
@@ -218,7 +298,19 @@ export function validateMeta(json: unknown): ModelMeta {
   if (typeof fps !== 'number' || !Number.isFinite(fps) || fps <= 0) fail('fps', 'must be a positive number');
   const pad = int(m, 'pad', 'pad', 0);
   const rf = int(m, 'receptiveField', 'receptiveField', 1);
-  if (rf !== 2 * pad + 1) fail('receptiveField', `must equal 2 * pad + 1 = ${2 * pad + 1}, got ${rf}`);
+  // padLeft/padRight (exports from issue 18 on): both or neither; without them the model is centred, pad each side.
+  const hasL = m.padLeft !== undefined, hasR = m.padRight !== undefined;
+  if (hasL !== hasR) fail(hasL ? 'padRight' : 'padLeft', `is missing (model.json gives ${hasL ? 'padLeft' : 'padRight'}; give both or neither)`);
+  const padLeft = hasL ? int(m, 'padLeft', 'padLeft', 0) : pad;
+  const padRight = hasR ? int(m, 'padRight', 'padRight', 0) : pad;
+  if (m.causal !== undefined && typeof m.causal !== 'boolean') fail('causal', 'must be true or false');
+  const causal = m.causal === true;
+  if (causal && padRight !== 0) fail('padRight', `must be 0 for a causal model ("causal": true), got ${padRight}`);
+  if (rf !== padLeft + padRight + 1) {
+    fail('receptiveField', hasL ? `must equal padLeft + padRight + 1 = ${padLeft + padRight + 1}, got ${rf}`
+      : `must equal 2 * pad + 1 = ${2 * pad + 1}, got ${rf}`);
+  }
+  if (hasL && pad !== padLeft) fail('pad', `must equal padLeft (${padLeft}), got ${pad}`);
 
   const inputBlocks = blocks(m, 'inputBlocks', INPUT_BLOCKS);
   const outputBlocks = blocks(m, 'outputBlocks', OUTPUT_BLOCKS);
@@ -254,10 +346,7 @@ export function validateMeta(json: unknown): ModelMeta {
   str(h, 'definition', 'height.definition');
 
   const o = obj(m, 'onnx');
-  const file = str(o, 'file', 'onnx.file');
-  if (/^[a-z][a-z0-9+.-]*:/i.test(file) || file.startsWith('/') || file.split(/[\\/]/).includes('..')) {
-    fail('onnx.file', `must be a file name relative to the bundle directory, got "${file}"`);
-  }
+  relativeFile(str(o, 'file', 'onnx.file'), 'onnx.file');
   str(o, 'input', 'onnx.input');
   str(o, 'output', 'onnx.output');
   if (get(o, 'inputLayout', 'onnx.inputLayout') !== 'NTC') fail('onnx.inputLayout', 'must be "NTC"');
@@ -283,8 +372,9 @@ export function validateMeta(json: unknown): ModelMeta {
   }
   if (t.codeVersion !== undefined && typeof t.codeVersion !== 'string') fail('training.codeVersion', 'must be a string');
   if (m.metrics !== undefined && !isObject(m.metrics)) fail('metrics', 'must be an object');
+  if (m.stream !== undefined) validateStream(m.stream, padRight);
 
-  return { ...m, rootNormalisation: rn } as unknown as ModelMeta;
+  return { ...m, rootNormalisation: rn, padLeft, padRight, causal } as unknown as ModelMeta;
 }
 
 /** True under Node.js (not in a browser or a worker). */
@@ -312,7 +402,17 @@ async function fetchOk(url: string): Promise<Response> {
   return res;
 }
 
-async function readFromUrl(dir: string): Promise<{ json: unknown; onnx: Uint8Array; onnxLocation: string }> {
+interface RawBundle { json: unknown; onnx: Uint8Array; onnxLocation: string; streamOnnx?: Uint8Array; streamLocation?: string }
+
+/** The step graph's bytes when asked for and model.json names one. */
+async function readStream(meta: ModelMeta, want: boolean, read: (file: string) => Promise<{ bytes: Uint8Array; location: string }>):
+Promise<{ streamOnnx?: Uint8Array; streamLocation?: string }> {
+  if (!want || !meta.stream) return {};
+  const { bytes, location } = await read(meta.stream.file);
+  return { streamOnnx: bytes, streamLocation: location };
+}
+
+async function readFromUrl(dir: string, stream: boolean): Promise<RawBundle> {
   const jsonUrl = joinUrl(dir, 'model.json');
   const text = await (await fetchOk(jsonUrl)).text();
   let json: unknown;
@@ -324,10 +424,14 @@ async function readFromUrl(dir: string): Promise<{ json: unknown; onnx: Uint8Arr
   const meta = validateMeta(json);
   const onnxLocation = joinUrl(dir, meta.onnx.file);
   const onnx = new Uint8Array(await (await fetchOk(onnxLocation)).arrayBuffer());
-  return { json, onnx, onnxLocation };
+  const extra = await readStream(meta, stream, async (file) => {
+    const location = joinUrl(dir, file);
+    return { bytes: new Uint8Array(await (await fetchOk(location)).arrayBuffer()), location };
+  });
+  return { json, onnx, onnxLocation, ...extra };
 }
 
-async function readFromFs(dir: string): Promise<{ json: unknown; onnx: Uint8Array; onnxLocation: string }> {
+async function readFromFs(dir: string, stream: boolean): Promise<RawBundle> {
   const fs = await nodeImport<typeof import('node:fs/promises')>('node:fs/promises');
   const path = await nodeImport<typeof import('node:path')>('node:path');
   if (dir.startsWith('file:')) {
@@ -355,8 +459,18 @@ async function readFromFs(dir: string): Promise<{ json: unknown; onnx: Uint8Arra
   } catch (e) {
     throw new Error(`loadBundle: cannot read ${onnxPath}: ${(e as Error).message}`);
   }
+  const extra = await readStream(meta, stream, async (file) => {
+    const location = path.join(dir, file);
+    let b: Uint8Array;
+    try {
+      b = await fs.readFile(location);
+    } catch (e) {
+      throw new Error(`loadBundle: cannot read ${location} (model.json "stream.file"): ${(e as Error).message}`);
+    }
+    return { bytes: new Uint8Array(b.buffer, b.byteOffset, b.byteLength), location };
+  });
   // A plain Uint8Array view (not a Node Buffer) over exactly the file's bytes.
-  return { json, onnx: new Uint8Array(buf.buffer, buf.byteOffset, buf.byteLength), onnxLocation: onnxPath };
+  return { json, onnx: new Uint8Array(buf.buffer, buf.byteOffset, buf.byteLength), onnxLocation: onnxPath, ...extra };
 }
 
 async function sha256Hex(bytes: Uint8Array): Promise<string | null> {
@@ -395,16 +509,20 @@ export function clipLimits(meta: Pick<ModelMeta, 'inputBlocks' | 'normalisation'
  * @returns the validated bundle with the normalisation as `Float32Array`s.
  * @throws BundleError for schema problems (naming the field), Error for I/O problems.
  */
-export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
-  let raw: { json: unknown; onnx: Uint8Array; onnxLocation?: string };
+export async function loadBundle(source: BundleSource, options: LoadBundleOptions = {}): Promise<ModelBundle> {
+  let raw: { json: unknown; onnx: Uint8Array; onnxLocation?: string; streamOnnx?: Uint8Array; streamLocation?: string };
+  const wantStream = options.stream === true;
   if (typeof source === 'string') {
     const isHttp = /^https?:\/\//i.test(source);
-    raw = isNode() && !isHttp ? await readFromFs(source) : await readFromUrl(source);
+    raw = isNode() && !isHttp ? await readFromFs(source, wantStream) : await readFromUrl(source, wantStream);
   } else if (isObject(source) && 'json' in source && 'onnx' in source) {
     const bytes = source.onnx instanceof Uint8Array ? source.onnx
       : source.onnx instanceof ArrayBuffer ? new Uint8Array(source.onnx) : null;
     if (!bytes) throw new TypeError('loadBundle: "onnx" must be a Uint8Array or ArrayBuffer');
-    raw = { json: source.json, onnx: bytes };
+    const sb = source.streamOnnx;
+    const streamBytes = sb === undefined ? undefined : sb instanceof Uint8Array ? sb : sb instanceof ArrayBuffer ? new Uint8Array(sb) : null;
+    if (streamBytes === null) throw new TypeError('loadBundle: "streamOnnx" must be a Uint8Array or ArrayBuffer');
+    raw = { json: source.json, onnx: bytes, streamOnnx: wantStream ? streamBytes : undefined };
   } else {
     throw new TypeError('loadBundle: source must be a directory URL/path or { json, onnx }');
   }
@@ -423,6 +541,18 @@ export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
       );
     }
   }
+  let streamOnnx: Uint8Array | undefined, streamLocation: string | undefined;
+  if (raw.streamOnnx && meta.stream) {
+    streamOnnx = raw.streamOnnx;
+    streamLocation = raw.streamLocation ?? meta.stream.file;
+    if (meta.stream.sha256) {
+      const got = await sha256Hex(streamOnnx);
+      if (got !== null && got !== meta.stream.sha256.toLowerCase()) {
+        throw new BundleError(`${streamLocation}: the file does not match model.json's "stream.sha256" (expected ${meta.stream.sha256}, ` +
+          `got ${got}): it is damaged or from another model; copy the bundle again or run python -m training export-stream`, 'stream.sha256');
+      }
+    }
+  }
   const inputChannels = meta.inputBlocks.reduce((a, b) => a + b.size, 0);
   const outputChannels = meta.outputBlocks.reduce((a, b) => a + b.size, 0);
   return {
@@ -434,5 +564,6 @@ export async function loadBundle(source: BundleSource): Promise<ModelBundle> {
     inputChannels,
     outputChannels,
     onnxLocation,
+    ...(streamOnnx ? { streamOnnx, streamLocation } : {}),
   };
 }

@@ -3,7 +3,9 @@
  * `[1, W, C_out]`. The clip is edge-padded with `pad` copies of its first and last frame; each window of W
  * output frames is fed with its `pad` frames of context on each side, so the stitched result equals
  * whole-sequence inference. Working memory is bounded by the window size, whatever the clip length (only the
- * `[T, C_out]` result grows with T).
+ * `[T, C_out]` result grows with T). A model with different context on each side (model.json `padLeft`,
+ * `padRight`; a causal model has padRight 0) is padded with `padLeft` copies of the first frame and `padRight`
+ * of the last.
  */
 import type { ModelSession } from './session.js';
 
@@ -11,6 +13,10 @@ import type { ModelSession } from './session.js';
 export interface WindowedOptions {
   /** Context frames per side consumed by the graph (model.json `pad`, 40 for the TDCN). */
   pad: number;
+  /** Context frames before each output frame when they differ from `pad` (model.json `padLeft`; a causal model's 80). */
+  padLeft?: number;
+  /** Context frames after each output frame when they differ from `pad` (model.json `padRight`; 0 for a causal model). */
+  padRight?: number;
   /** Output frames per window (default 512). */
   windowSize?: number;
   /** Called after each window with the number of output frames done so far and the total T. */
@@ -49,9 +55,12 @@ export async function runWindowed(
   options: WindowedOptions,
 ): Promise<Float32Array> {
   const { pad, signal, onProgress } = options;
+  const padLeft = options.padLeft ?? pad, padRight = options.padRight ?? pad;
   const W = options.windowSize ?? DEFAULT_WINDOW_SIZE;
   if (!Number.isInteger(T) || T < 1) throw new Error(`runWindowed: T must be a positive integer, got ${T}`);
-  if (!Number.isInteger(pad) || pad < 0) throw new Error(`runWindowed: pad must be a non-negative integer, got ${pad}`);
+  for (const [k, v] of [['pad', pad], ['padLeft', padLeft], ['padRight', padRight]] as const) {
+    if (!Number.isInteger(v) || v < 0) throw new Error(`runWindowed: ${k} must be a non-negative integer, got ${v}`);
+  }
   if (!Number.isInteger(W) || W < 1) throw new Error(`runWindowed: windowSize must be a positive integer, got ${W}`);
   if (features.length % T !== 0 || features.length === 0) {
     throw new Error(`runWindowed: features length ${features.length} is not T=${T} times a channel count`);
@@ -65,12 +74,12 @@ export async function runWindowed(
   for (let start = 0; start < T; start += W) {
     if (signal?.aborted) throw abortError();
     const w = Math.min(W, T - start);
-    const L = w + 2 * pad;
+    const L = w + padLeft + padRight;
     let x: Float32Array;
     if (w === W) x = buffer ??= new Float32Array(L * C);
     else x = new Float32Array(L * C);
-    // Input frame i of the window is clip frame clamp(start - pad + i, 0, T - 1) (edge padding).
-    const first = start - pad;
+    // Input frame i of the window is clip frame clamp(start - padLeft + i, 0, T - 1) (edge padding).
+    const first = start - padLeft;
     for (let i = 0; i < L; i++) {
       const f = Math.min(T - 1, Math.max(0, first + i));
       x.set(features.subarray(f * C, (f + 1) * C), i * C);
@@ -78,7 +87,7 @@ export async function runWindowed(
     const y = await session.run(x, [1, L, C]);
     const dims = y.dims;
     if (dims.length !== 3 || dims[0] !== 1 || dims[1] !== w) {
-      throw new Error(`runWindowed: the graph returned dims [${dims.join(', ')}] for input [1, ${L}, ${C}]; expected [1, ${w}, C_out] (is pad=${pad} right?)`);
+      throw new Error(`runWindowed: the graph returned dims [${dims.join(', ')}] for input [1, ${L}, ${C}]; expected [1, ${w}, C_out] (${padLeft === padRight ? `is pad=${pad} right?` : `are padLeft=${padLeft}, padRight=${padRight} right?`})`);
     }
     if (!out) {
       cOut = dims[2];

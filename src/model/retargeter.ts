@@ -100,8 +100,8 @@ async function openSession(bundle: ModelBundle, options: SessionOptions): Promis
  * frame of `outputChannels`. Anything else (an error, another length) means model.json's `pad` does not fit.
  */
 async function checkPad(session: ModelSession, bundle: ModelBundle): Promise<void> {
-  const { pad } = bundle.meta;
-  const L = 2 * pad + 1;
+  const { pad, padLeft, padRight } = bundle.meta;
+  const L = padLeft + padRight + 1;
   const fail = (what: string): never => {
     throw new BundleError(`model.json: field "pad" (${pad}) does not fit the graph ${bundle.onnxLocation}: an input of ` +
       `${L} frames ${what}, expected 1 output frame of ${bundle.outputChannels} channels; export the bundle again ` +
@@ -135,7 +135,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
     inputName: meta.onnx.input,
     outputName: meta.onnx.output,
     verifyWebGpu: options.verifyWebGpu,
-    probeDims: [1, 2 * meta.pad + 8, bundle.inputChannels],
+    probeDims: [1, meta.padLeft + meta.padRight + 8, bundle.inputChannels],
   };
   let session: ModelSession | null = await openSession(bundle, sessionOptions);
   const live = session;
@@ -172,6 +172,8 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
       normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
       const y = await runWindowed(session, features, T, {
         pad: meta.pad,
+        padLeft: meta.padLeft,
+        padRight: meta.padRight,
         windowSize: opts.windowSize,
         onProgress: opts.onProgress,
         signal: opts.signal,
