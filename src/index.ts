@@ -66,7 +66,8 @@ export {
 // The learned retargeter: model bundle, features, sessions, createRetargeter.
 export {
   BundleError, loadBundle,
-  type BundleSource, type ModelBundle, type ModelMeta, type RootNormalisation, type TrainingDataEntry,
+  type BundleSource, type LoadBundleOptions, type ModelBundle, type ModelMeta, type RootNormalisation, type StreamMeta,
+  type StreamState, type TrainingDataEntry,
 } from './model/bundle.js';
 export {
   INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, type InputFeatures,
@@ -80,6 +81,10 @@ export {
   createRetargeter, MAX_MODEL_FRAMES,
   type RetargetOptions, type RetargetResult, type Retargeter, type RetargeterOptions,
 } from './model/retargeter.js';
+export {
+  createStreamRetargeter, createCopyStream,
+  type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions,
+} from './model/stream.js';
 
 // Metrics (docs/ARCHITECTURE.md, "Metric definitions").
 export {
