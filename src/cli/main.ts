@@ -24,6 +24,7 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs, type ParseArgsConfig } from 'node:util';
 import { isMainThread } from 'node:worker_threads';
 import { cmdBatch, cmdCanonicalMany } from './batch.js';
+import { cmdStream } from './stream.js';
 import { AsfPairError, loadAsfAmc, type AsfPair } from './asf.js';
 import {
   AsfError, BundleError, BvhError, GltfError, MAX_BVH_BYTES, METHODS, MappingError, NonFiniteError, SourceError, TARGET_PRESETS,
@@ -55,7 +56,10 @@ const USAGE = `usage:
                           skips outputs newer than their source; failures are listed at the end)
   tdcn-retarget canonical SRC --out OUT.json [--units U]
   tdcn-retarget canonical SRC... --out-dir DIR [--jobs N] [--units U]   (DIR/<stem>.json each; a JSON line per file on stdout)
-  tdcn-retarget presets`;
+  tdcn-retarget presets
+  tdcn-retarget stream --target TGT.bvh|PRESET [--model default|cmu|DIR] [--lookahead N] [--method tdcn|copy] [--units U] [--quiet]
+                       (a BVH on stdin, read as it arrives -> the target's BVH on stdout frame by frame, N frames
+                        behind (default 40); a bad frame line: one stderr line, the last good pose is used)`;
 
 const UNITS = ['cm', 'm', 'mm', 'inch', 'cmu'];
 
@@ -579,6 +583,7 @@ export async function main(argv: string[]): Promise<number> {
       case 'retarget': await cmdRetarget(rest); break;
       case 'canonical': return await cmdCanonical(rest);
       case 'presets': cmdPresets(); break;
+      case 'stream': return await cmdStream(rest);
       case 'batch': {
         const { values, positionals } = parse(rest, {
           target: { type: 'string', short: 't' }, out: { type: 'string', short: 'o' }, method: { type: 'string' }, model: { type: 'string' },
