@@ -63,7 +63,7 @@ describe('a damaged model bundle fails with one line naming the file', () => {
 
   for (const pad of [3, 39, 41, 60]) {
     it(`a pad of ${pad} in model.json for a graph that takes 40`, async () => {
-      await expectOneLine(bundle({ json: (m) => { m.pad = pad; m.receptiveField = 2 * pad + 1; } }),
+      await expectOneLine(bundle({ json: (m) => { m.pad = pad; m.padLeft = pad; m.padRight = pad; m.receptiveField = 2 * pad + 1; delete m.stream; } }),
         new RegExp(`model\\.json: field "pad" \\(${pad}\\) does not fit the graph .*bundle/model\\.onnx: an input of ${2 * pad + 1} frames .*export the bundle again`));
     });
   }

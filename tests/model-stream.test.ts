@@ -102,7 +102,7 @@ describe('createStreamRetargeter, the default bundle', () => {
     const bundle = await loadBundle(DEFAULT, { stream: true });
     const m = clip(240, 2000);
     const batch = (await (await createRetargeter(bundle, { executionProviders: ['wasm'] })).retarget(m, target)).motion;
-    const s = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L });
+    const s = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L, engine: 'step' });
     expect([s.latencyFrames, s.networkFramesPerPush]).toEqual([L, 41 - L]);
     const { motion, outAt } = await streamAll(s, m);
     expect(outAt.slice(0, 240 - L)).toEqual([...Array(240 - L).keys()].map((i) => i + L));
@@ -112,8 +112,9 @@ describe('createStreamRetargeter, the default bundle', () => {
     const median = early[early.length >> 1], max = early[early.length - 1];
     console.log(`lookahead ${L}: vs batch, world joint positions, median ${median.toFixed(3)} cm, max ${max.toFixed(3)} cm per frame`);
     expect(max).toBeGreaterThan(1e-3);
-    // the windowed engine gives the same frames
-    const w = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L, engine: 'window' });
+    // the windowed engine (the default for a short lookahead) gives the same frames
+    const w = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L });
+    expect(w.engine).toBe('window');
     expect(Math.max(...frameDiffs((await streamAll(w, m)).motion, motion))).toBeLessThan(1e-4);
   }, 180_000);
 

@@ -13,7 +13,8 @@
  *    not depend on the clip length or a window;
  *  - `'window'` (any bundle): the full graph on one window of `receptiveField` frames per push.
  * A lookahead below padRight costs `padRight - lookahead` more network frames per push on the step engine
- * (the missing future is fed speculatively from the committed state and thrown away).
+ * (the missing future is fed speculatively from the committed state and thrown away), so for lookahead <
+ * padRight - 1 the window engine is the default (it is cheaper there).
  *
  * Output equals {@link createRetargeter}'s `retarget` of the same clip (the frame rate being the model's) for every
  * frame when `lookahead = padRight`; for a smaller lookahead, frame f is produced when frame f + lookahead arrives,
@@ -51,7 +52,11 @@ export interface StreamRetargeterOptions {
   lookahead?: number;
   /** The frame rate of the frames pushed; must be the model's (model.json `fps`), the default. */
   fps?: number;
-  /** `'step'` (needs `bundle.streamOnnx`) or `'window'`; default `'step'` when the bundle has the step graph. */
+  /**
+   * `'step'` (needs `bundle.streamOnnx`) or `'window'`. Default: `'step'` when the bundle has the step graph and
+   * `lookahead >= padRight - 1` (1 or 2 step runs per push), else `'window'` (one window run per push is cheaper than
+   * the `1 + padRight - lookahead` step runs a short lookahead needs).
+   */
   engine?: StreamEngine;
   /** WASM threads (before the first session only). */
   numThreads?: number;
@@ -259,7 +264,10 @@ export async function createStreamRetargeter(options: StreamRetargeterOptions): 
   if (options.fps !== undefined && options.fps !== meta.fps) {
     throw new RangeError(`createStreamRetargeter: the frames must come at the model's ${meta.fps} fps, got ${options.fps}; resample the source first`);
   }
-  const engine: StreamEngine = options.engine ?? (bundle.streamOnnx && meta.stream ? 'step' : 'window');
+  // One step-graph run costs about a third of one 81-frame window run on WASM (0.5 vs 1.5 ms, per-call overhead
+  // dominating; tools/bench/stream.ts), so the step engine is the default only where a push is 1 or 2 steps.
+  const hasStep = !!(bundle.streamOnnx && meta.stream);
+  const engine: StreamEngine = options.engine ?? (hasStep && meta.padRight - lookahead <= 1 ? 'step' : 'window');
   if (engine === 'step' && !(bundle.streamOnnx && meta.stream)) {
     throw new Error(`createStreamRetargeter: the bundle has no step graph loaded (model.json "stream" and loadBundle(dir, { stream: true })); ` +
       "use engine 'window' or run python -m training export-stream");
