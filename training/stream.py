@@ -9,11 +9,14 @@ conv), the extra conv and the head; the LeakyRelu slope is read from the graph; 
 initializers, copied bit for bit, so the step graph of a shipped bundle is that bundle's network.
 
 Step graph ``model-stream.onnx`` (opset 17, float32, batch 1):
-  inputs  ``x`` ``[1, 1, C_in]`` (one normalised frame), ``s0`` ``[1, C_in, 2]`` (the expand conv's last 2
-          inputs), ``s1..s3`` ``[1, W, 2 d_i]`` (each dilated conv's last ``2 d_i`` inputs), and with the input
-          skip ``sx`` ``[1, padRight, C_in]`` (the last padRight input frames; absent when padRight is 0);
+  inputs  ``x`` ``[1, 1, C_in]`` (one normalised frame), ``s0`` ``[1, 2, C_in]`` (the expand conv's last 2
+          inputs), ``s1..s3`` ``[1, 2 d_i, W]`` (each dilated conv's last ``2 d_i`` inputs), and with the input
+          skip ``s4`` ``[1, padRight, C_in]`` (the last padRight input frames; absent when padRight is 0), all
+          time-major;
   outputs ``y`` ``[1, 1, C_out]`` and ``s0_next``.. (the states after this frame).
-After frames ``0..n`` of the (edge-padded) input, ``y`` is the full graph's output centred on frame
+Each convolution is a Gemm on its taps (frames 0, d, 2d of its window, gathered and flattened; the weights are
+the conv's, reordered tap-major): on onnxruntime-web a Conv over a window of one output frame cost several times
+more. After frames ``0..n`` of the (edge-padded) input, ``y`` is the full graph's output centred on frame
 ``n - padRight``; it is valid once ``n >= receptiveField - 1`` (the zero initial states have left every layer).
 
 ``build_stream_onnx`` checks the step graph against the full graph in onnxruntime before returning (a parity
@@ -102,35 +105,43 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
         states.append({"input": name, "output": f"{name}_next", "shape": list(shape)})
         return name
 
-    def conv(x, c, tag):
-        w = const(f"{tag}.weight", c["w"])
-        b = const(f"{tag}.bias", c["b"])
-        k = int(c["w"].shape[2])
-        return node("Conv", [x, w, b], dilations=[c["d"]], kernel_shape=[k], pads=[0, 0], strides=[1], group=1)
+    def shape(name, dims):
+        return const(name, np.asarray(dims, np.int64))
+
+    def gemm(x2, c, tag):
+        """[1, k C_in] x the conv's weight as a matrix [k C_in, C_out] (tap-major) + bias -> [1, C_out]."""
+        w = np.asarray(c["w"], np.float32)  # [C_out, C_in, k]
+        wm = np.ascontiguousarray(w.transpose(2, 1, 0).reshape(w.shape[2] * w.shape[1], w.shape[0]))
+        return node("Gemm", [x2, const(f"{tag}.weight", wm), const(f"{tag}.bias", np.asarray(c["b"], np.float32))])
 
     def act(x):
         return node("LeakyRelu", [x], alpha=p["alpha"])
 
-    def ring_conv(h, c, reach, tag):
-        """Conv over (state of `reach` past frames, h): returns (conv output, the window), writes the new state."""
-        s = state(f"s{len(states)}", [1, int(c["w"].shape[1]), reach])
-        win = node("Concat", [s, h], axis=2)  # [1, C, reach + 1]
+    def ring_conv(h3, c, reach, d, tag):
+        """The dilated conv of (state of `reach` past frames, h3 [1, 1, C]); returns (output [1, C_out], window
+        [1, reach + 1, C]) and writes the new state. The taps are the window's frames 0, d, 2d."""
+        C = int(c["w"].shape[1])
+        s = state(f"s{len(states)}", [1, reach, C])
+        win = node("Concat", [s, h3], axis=1)  # [1, reach + 1, C], time-major
         nodes.append(helper.make_node("Slice", [win, const(f"{s}_st", [1], np.int64), const(f"{s}_en", [reach + 1], np.int64),
-                                                const(f"{s}_ax", [2], np.int64)], [f"{s}_next"]))
-        return conv(win, c, tag), win
+                                                const(f"{s}_ax", [1], np.int64)], [f"{s}_next"]))
+        taps = win if d == 1 else node("Gather", [win, const(f"{s}_taps", np.asarray([0, d, 2 * d], np.int64))], axis=1)
+        flat = node("Reshape", [taps, shape(f"{s}_flat", [1, 3 * C])])
+        return gemm(flat, c, tag), win
 
     inputs.append(helper.make_tensor_value_info("x", TensorProto.FLOAT, [1, 1, cin]))
-    xt = node("Transpose", ["x"], perm=[0, 2, 1])  # [1, C_in, 1]
-    h, _ = ring_conv(xt, p["expand"], 2, "expand.conv")
-    h = act(h)
+    h = act(ring_conv("x", p["expand"], 2, 1, "expand.conv")[0])  # [1, W]
+    w3 = shape("frame_w", [1, 1, width])
+    w2 = shape("row_w", [1, width])
     for i, (dc, pc) in enumerate(p["blocks"]):
         d = int(dc["d"])
-        z, win = ring_conv(h, dc, 2 * d, f"blocks.{i}.dilated.conv")
-        res = h if causal else slice_t(win, d, d + 1)  # the centre frame of the block's window
-        z = act(conv(act(z), pc, f"blocks.{i}.pointwise.conv"))
+        h3 = node("Reshape", [h, w3])
+        z, win = ring_conv(h3, dc, 2 * d, d, f"blocks.{i}.dilated.conv")
+        res = h if causal else node("Reshape", [slice_t(win, d, d + 1, axis=1), w2])  # the centre of the block's window
+        z = act(gemm(act(z), pc, f"blocks.{i}.pointwise.conv"))
         h = node("Add", [res, z])
-    h = act(conv(h, p["extra"], "extra.conv"))
-    y = node("Transpose", [conv(h, p["head"], "head")], perm=[0, 2, 1])  # [1, 1, C_out]
+    h = act(gemm(h, p["extra"], "extra.conv"))
+    y = node("Reshape", [gemm(h, p["head"], "head"), shape("frame_out", [1, 1, cout])])  # [1, 1, C_out]
     if p["skip"] is not None:
         if pad_right > 0:
             sx = state(f"s{len(states)}", [1, pad_right, cin])
@@ -153,7 +164,6 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
     import onnx
 
     onnx.checker.check_model(model)
-    del width
     return model, states
 
 

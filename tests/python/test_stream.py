@@ -40,7 +40,7 @@ def test_step_graph_matches_full_graph(tmp_path, causal, input_skip):
     model, states = build_stream_model(onnx.load_from_string(full), pl, pr)
     names = [s["input"] for s in states]
     assert names[:4] == ["s0", "s1", "s2", "s3"] and (("s4" in names) == (input_skip and not causal))
-    assert [s["shape"][2] for s in states[:4]] == [2, 6, 18, 54]
+    assert [s["shape"][1] for s in states[:4]] == [2, 6, 18, 54]
     err, scale = check_stream(full, model.SerializeToString(), states, pl, pr, T=60)
     assert err < 1e-5 * scale
 
