@@ -112,8 +112,8 @@ describe('createStreamRetargeter, the default bundle', () => {
     const median = early[early.length >> 1], max = early[early.length - 1];
     console.log(`lookahead ${L}: vs batch, world joint positions, median ${median.toFixed(3)} cm, max ${max.toFixed(3)} cm per frame`);
     expect(max).toBeGreaterThan(1e-3);
-    // the windowed engine (the default for a short lookahead) gives the same frames
-    const w = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L });
+    // the windowed engine gives the same frames
+    const w = await createStreamRetargeter({ bundle, source: m.skeleton, target, lookahead: L, engine: 'window' });
     expect(w.engine).toBe('window');
     expect(Math.max(...frameDiffs((await streamAll(w, m)).motion, motion))).toBeLessThan(1e-4);
   }, 180_000);

@@ -13,8 +13,8 @@
  *    not depend on the clip length or a window;
  *  - `'window'` (any bundle): the full graph on one window of `receptiveField` frames per push.
  * A lookahead below padRight costs `padRight - lookahead` more network frames per push on the step engine
- * (the missing future is fed speculatively from the committed state and thrown away), so for lookahead <
- * padRight - 1 the window engine is the default (it is cheaper there).
+ * (the missing future is fed speculatively from the committed state and thrown away); at lookahead 0 that is
+ * about the cost of one window run (tools/bench/stream.ts).
  *
  * Output equals {@link createRetargeter}'s `retarget` of the same clip (the frame rate being the model's) for every
  * frame when `lookahead = padRight`; for a smaller lookahead, frame f is produced when frame f + lookahead arrives,
@@ -52,11 +52,7 @@ export interface StreamRetargeterOptions {
   lookahead?: number;
   /** The frame rate of the frames pushed; must be the model's (model.json `fps`), the default. */
   fps?: number;
-  /**
-   * `'step'` (needs `bundle.streamOnnx`) or `'window'`. Default: `'step'` when the bundle has the step graph and
-   * `lookahead >= padRight - 1` (1 or 2 step runs per push), else `'window'` (one window run per push is cheaper than
-   * the `1 + padRight - lookahead` step runs a short lookahead needs).
-   */
+  /** `'step'` (needs `bundle.streamOnnx`) or `'window'`; default `'step'` when the bundle has its step graph loaded. */
   engine?: StreamEngine;
   /** WASM threads (before the first session only). */
   numThreads?: number;
@@ -264,10 +260,10 @@ export async function createStreamRetargeter(options: StreamRetargeterOptions): 
   if (options.fps !== undefined && options.fps !== meta.fps) {
     throw new RangeError(`createStreamRetargeter: the frames must come at the model's ${meta.fps} fps, got ${options.fps}; resample the source first`);
   }
-  // One step-graph run costs about a third of one 81-frame window run on WASM (0.5 vs 1.5 ms, per-call overhead
-  // dominating; tools/bench/stream.ts), so the step engine is the default only where a push is 1 or 2 steps.
+  // tools/bench/stream.ts (WASM, 1 thread): a push costs 0.19 ms on the step engine at lookahead 40, 1.5 ms at
+  // lookahead 0 (41 step runs, back to back), and 1.5 ms on the window engine at any lookahead: step by default.
   const hasStep = !!(bundle.streamOnnx && meta.stream);
-  const engine: StreamEngine = options.engine ?? (hasStep && meta.padRight - lookahead <= 1 ? 'step' : 'window');
+  const engine: StreamEngine = options.engine ?? (hasStep ? 'step' : 'window');
   if (engine === 'step' && !(bundle.streamOnnx && meta.stream)) {
     throw new Error(`createStreamRetargeter: the bundle has no step graph loaded (model.json "stream" and loadBundle(dir, { stream: true })); ` +
       "use engine 'window' or run python -m training export-stream");
