@@ -77,3 +77,23 @@ def test_shipped_default_stream_graph_is_its_model():
     full = (d / "model.onnx").read_bytes()
     err, scale = check_stream(full, (d / s["file"]).read_bytes(), s["states"], meta["padLeft"], meta["padRight"], T=30)
     assert np.isfinite(err) and err < 1e-5 * scale
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_export_model_with_stream(tmp_path, causal):
+    """``export --stream``: model-stream.onnx beside model.onnx, listed in model.json, built from that model.onnx."""
+    import hashlib
+
+    from training.export import export_model
+    from tests.python.test_export import _sources, _tiny_checkpoint
+
+    ckpt = _tiny_checkpoint(tmp_path / "c.pt", causal=causal, input_skip=True)
+    d = export_model(ckpt, "s", tmp_path / "models", sources=_sources(tmp_path), prepared=tmp_path / "none", quiet=True,
+                     stream=True)
+    meta = json.loads((d / "model.json").read_text())
+    s = meta["stream"]
+    assert s["file"] == "model-stream.onnx" and s["delay"] == (0 if causal else 40)
+    assert s["builtFrom"]["sha256"] == hashlib.sha256((d / "model.onnx").read_bytes()).hexdigest()
+    assert s["builtFrom"]["sha256"] == meta["onnx"]["sha256"]
+    assert [st["input"] for st in s["states"]] == (["s0", "s1", "s2", "s3"] if causal else ["s0", "s1", "s2", "s3", "s4"])
+    assert s["parityMaxAbsDiff"] < 1e-5
