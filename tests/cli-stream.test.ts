@@ -82,15 +82,18 @@ describe('tdcn-retarget stream', () => {
   it('a live feed (Frames: 0) with bad lines: one stderr line each, the last good pose held; equals retarget of the held clip', async () => {
     const { header, lines } = source(60, 900, 0);
     const fed = lines.slice();
+    fed[0] = 'not numbers';
     fed[5] = fed[5].replace(/^\S+/, 'abc');
     fed[9] = fed[9].split(' ').slice(0, 10).join(' ');
     const held = lines.slice();
+    held[0] = held[1];
     held[5] = held[4];
     held[9] = held[8];
     const r = await streamSlowly(['--target', 'child', '--lookahead', '10'], header, fed, 10, 10, 5);
     expect(r.status, r.err).toBe(0);
     const errs = r.err.split('\n').filter((l) => l.includes('frame '));
     expect(errs).toEqual([
+      expect.stringMatching(/^tdcn-retarget stream: frame 0: expected \d+ values, got 2; the first good pose will be used$/),
       "tdcn-retarget stream: frame 5: value 1 ('abc') is not a finite number; the last good pose is used",
       expect.stringMatching(/^tdcn-retarget stream: frame 9: expected \d+ values, got 10; the last good pose is used$/),
     ]);

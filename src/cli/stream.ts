@@ -8,7 +8,8 @@
  *
  * A bad frame line (a wrong number of values, a value that is not a finite number) is reported on stderr as one
  * line naming the frame number, and the stream goes on with the last good pose in its place (the output keeps one
- * frame per input frame); a bad first frame, with no pose before it, is left out.
+ * frame per input frame); bad frames before the first good one take the first good pose (exit status 1 when
+ * there is none).
  *
  * The network runs at the model's frame rate (30 fps): a source within 0.1% of it (a Frame Time of 0.033333) is
  * taken as 30 fps; any other rate is refused (retarget the whole file with `retarget`, which resamples).
@@ -120,6 +121,7 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
   let writer: BvhFrameWriter | null = null;
   let frame = 0; // frame lines read
   let last: StreamFrame | null = null;
+  let pending = 0; // bad frames before the first good one
   let written = 0;
   const emit = (o: StreamOutputFrame | null): void => {
     if (!o) return;
@@ -157,23 +159,33 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
     const n = frame++;
     const v = parseFrameLine(line, header.channelCount);
     let pose: StreamFrame | null = null;
-    if (typeof v === 'string') {
-      say(`frame ${n}: ${v}; ${last ? 'the last good pose is used' : 'left out (no good pose before it)'}`);
-      pose = last;
-    } else {
+    let bad: string | null = typeof v === 'string' ? v : null;
+    if (typeof v !== 'string') {
       try {
         const clip = importParsedBvh({ ...header, frameCount: 1, values: v }, { fileName: '<stdin>', units }).clip;
         pose = { rotations: clip.rotations, root: clip.rootPositions };
-        last = pose;
       } catch (e) {
-        say(`frame ${n}: ${(e as Error).message}; ${last ? 'the last good pose is used' : 'left out (no good pose before it)'}`);
-        pose = last;
+        bad = (e as Error).message;
       }
     }
-    if (pose) emit(await stream!.push(pose));
+    if (bad !== null) {
+      say(`frame ${n}: ${bad}; ${last ? 'the last good pose is used' : 'the first good pose will be used'}`);
+      if (!last) { pending++; continue; }
+      pose = last;
+    } else {
+      last = pose;
+      // bad frames before the first good one take its pose (the output keeps one frame per input frame)
+      for (; pending > 0; pending--) emit(await stream!.push(pose!));
+    }
+    emit(await stream!.push(pose!));
   }
   if (!header) {
     say(head.length ? 'the input ended inside the BVH header (no "Frame Time:" line)' : 'no input');
+    return 1;
+  }
+  if (pending > 0) {
+    say(`no good frame in the input (${pending} bad)`);
+    await stream!.dispose();
     return 1;
   }
   for (const o of await stream!.flush()) emit(o);
