@@ -72,7 +72,7 @@ export {
   INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, type InputFeatures,
 } from './model/features.js';
 export {
-  BackendError, createSession, defaultNumThreads, webGpuAvailability,
+  BackendError, createSession, defaultNumThreads, useOrt, webGpuAvailability,
   type Backend, type BackendAttempt, type ModelSession, type RunOutput, type SessionOptions,
 } from './model/session.js';
 export { DEFAULT_WINDOW_SIZE } from './model/infer.js';

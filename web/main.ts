@@ -25,7 +25,7 @@ import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
 import { RememberingRetargeter, RetargetClient, isAbort } from './app/retarget-client.js';
 import { createStage } from './app/scene.js';
-import { PageState, type CharacterTarget, type Current, type SourceFile } from './app/state.js';
+import { PageState, type CharacterTarget, type Current, type Shown, type SourceFile } from './app/state.js';
 import { ClipPicker, FORMAT_LABEL, describeSource, readSource, sourceFileOf } from './app/source-panel.js';
 import { TargetPanel, type Proportions } from './app/target-panel.js';
 import { TrajectoryView, rootTrack, type Track } from './app/trajectory.js';
@@ -174,6 +174,7 @@ function setSource(source: MotionSource, file: SourceFile, override: MappingOver
   const s = state.setSource(source, file, override, units);
   viewer?.setSource(s.posed);
   viewer?.setRetargeted(null);
+  drawn = null;
   viewer?.setGhost(null);
   playback.setClip(source.clip.frameCount, source.clip.fps);
   playback.play();
@@ -366,11 +367,11 @@ function retargetNow(): void {
 async function runMethod(gen: number, method: Method): Promise<void> {
   const source = state.source!.source, rig = state.targetRig!;
   const clean = state.view.cleanFeet;
-  if (method === 'tdcn') status.running();
   try {
     if (method === 'tdcn') {
       await modelReady;
       if (!state.isCurrent(gen)) return;
+      status.running();
     }
     const r = await retargetMotion(source, rig, {
       method, retargeter: network, cleanFeet: clean, contacts: state.contactsOf(source.clip), window: WINDOW,
@@ -397,25 +398,40 @@ async function runMethod(gen: number, method: Method): Promise<void> {
 
 // ------------------------------------------------------------------------------------------- display
 
+/**
+ * What the view draws as the retargeted character for the current source: the result of the method on
+ * screen, or the copy standing in for the network's (`preview`). Null after a new source until one is drawn.
+ */
+let drawn: { method: Method; preview: boolean; shown: Shown } | null = null;
+
 function refreshView(): void {
   const c = current();
   const { source, target, targetRig } = state;
   if (viewer && source) {
     viewer.setCharacter(target?.kind === 'character' ? target.figure : null);
-    // While the network runs for a new target, the previous result stays on screen (same source).
-    if (c.shown) {
-      viewer.setRetargeted(c.shown.posed);
-      if (target?.kind === 'character') playOnCharacter(target, c.shown.motion);
+    // While the network runs for a new target, the previous result stays on screen (same source); until
+    // the network's first result for this source, the copy plays in its place (the status line says so).
+    const show = c.shown ? { method: c.method, preview: false, shown: c.shown }
+      : c.preview && (!drawn || drawn.preview) ? { method: 'copy' as const, preview: true, shown: c.preview } : null;
+    if (show) {
+      drawn = show;
+      viewer.setRetargeted(show.shown.posed);
+      if (target?.kind === 'character') playOnCharacter(target, show.shown.motion);
     }
     viewer.setGhost(c.ghost?.posed ?? null);
     viewer.showFrame(playback.frame);
   }
+  if (drawn) document.body.dataset.shown = drawn.method;
+  else delete document.body.dataset.shown;
+  const standIn = !c.shown && !!drawn?.preview;
   const targetLabel = targetRig ? targetRig.name.replace(/^preset:/, '') : '';
   const entries: LegendEntry[] = [];
   if (source) {
     const cleanNote = c.feetCleaned ? ' · feet cleaned' : '';
     entries.push({ color: css(COLORS.source), label: 'Source', detail: sourceLabel(source.source) });
-    entries.push({ color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[c.method]}${cleanNote}`, detail: c.result ? targetLabel : 'working…' });
+    entries.push(standIn
+      ? { color: css(COLORS.retargeted), label: `Retargeted · Copy${state.view.cleanFeet ? ' · feet cleaned' : ''}`, detail: `${targetLabel} · until the network's result` }
+      : { color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[c.method]}${cleanNote}`, detail: c.result ? targetLabel : 'working…' });
     if (c.ghost) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[c.otherMethod]}`, detail: targetLabel, ghost: true });
   }
   renderLegend($('#legend'), entries);
@@ -425,9 +441,11 @@ function refreshView(): void {
     const track = (p: { positions: Float32Array; frameCount: number }, joints: number) => rootTrack(p.positions, p.frameCount, joints, origin);
     const tracks: Track[] = [{ label: 'source', color: css(COLORS.source), xz: track(source.posed, J) }];
     if (c.shown) tracks.push({ label: METHOD_LABEL[c.method], color: css(COLORS.retargeted), xz: track(c.shown.posed, JOINT_COUNT) });
+    else if (standIn && drawn) tracks.push({ label: 'Copy', color: css(COLORS.retargeted), xz: track(drawn.shown.posed, JOINT_COUNT) });
     if (c.ghost) tracks.push({ label: METHOD_LABEL[c.otherMethod], color: css(COLORS.ghost), xz: track(c.ghost.posed, JOINT_COUNT), dashed: true });
     trajectory.setTracks(tracks);
   }
+  status.showingCopy(standIn);
   if (state.model === 'failed') status.noModel();
   else if (c.method === 'copy' && state.model === 'ready') status.idle('copy (no inference)');
   else if (c.method === 'tdcn' && c.tdcn?.backend && c.tdcn.ms !== undefined) status.done(c.tdcn.backend, c.tdcn.ms, c.tdcn.motion.frameCount);
@@ -617,7 +635,7 @@ function loadModel(url: string): Promise<void> {
   state.model = 'loading';
   const ready = client.init({
     modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
-  }).then((info) => {
+  }, (loaded, total) => status.loadProgress(loaded, total)).then((info) => {
     state.model = 'ready';
     methods.setTdcnAvailable(true);
     status.setBackend(info.backend);

@@ -2,11 +2,17 @@
  * The inference worker: onnxruntime-web runs here, never on the page's thread.
  *
  * Protocol (web/app/protocol.ts): `init` loads the model bundle and creates the retargeter (WebGPU when
- * the worker has a WebGPU adapter, else WASM); `retarget` runs one request and answers `progress`
- * messages, then `result` (typed arrays transferred) or `error`. A new `retarget` aborts the older one
- * (AbortController), and so does `cancel`.
+ * the worker has a WebGPU adapter, else WASM), answering `loading` messages while the runtime downloads;
+ * `retarget` runs one request and answers `progress` messages, then `result` (typed arrays transferred) or
+ * `error`. A new `retarget` aborts the older one (AbortController), and so does `cancel`.
+ *
+ * Only the runtime the backend needs is fetched: with a WebGPU adapter (and 'webgpu' asked for), the default
+ * `onnxruntime-web` entry and its JSEP runtime `ort-wasm-simd-threaded.jsep.wasm` (29.5 MB; it runs the WASM
+ * provider too, for the library's WebGPU check and fallback); without one, `onnxruntime-web/wasm` and the
+ * plain `ort-wasm-simd-threaded.wasm` (14.8 MB). The runtime, the onnxruntime code and the model bundle are
+ * fetched at once, in parallel.
  */
-import { createRetargeter, loadBundle, type Retargeter } from '../src/index.js';
+import { createRetargeter, loadBundle, useOrt, webGpuAvailability, type Retargeter } from '../src/index.js';
 import type { FromWorker, ToWorker } from './app/protocol.js';
 import { packMotion, unpackMotion, unpackSkeleton } from './app/protocol.js';
 
@@ -18,13 +24,47 @@ function post(msg: FromWorker, transfer: Transferable[] = []): void {
   scope.postMessage(msg, transfer);
 }
 
+/** The bytes at `url`, telling `onBytes` how many have arrived (of Content-Length, 0 when unknown). */
+async function fetchBytes(url: string, onBytes: (loaded: number, total: number) => void): Promise<Uint8Array> {
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`HTTP ${res.status} for ${url}`);
+  // A compressed response's Content-Length is the compressed size: no total then.
+  const total = res.headers.get('Content-Encoding') ? 0 : Number(res.headers.get('Content-Length')) || 0;
+  if (!res.body) return new Uint8Array(await res.arrayBuffer());
+  const chunks: Uint8Array[] = [];
+  let loaded = 0, told = -1;
+  const reader = res.body.getReader();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    chunks.push(value);
+    loaded += value.length;
+    const pct = total ? Math.floor((100 * loaded) / total) : Math.floor(loaded / 1e6);
+    if (pct !== told) { told = pct; onBytes(loaded, total); }
+  }
+  if (chunks.length === 1) return chunks[0];
+  const out = new Uint8Array(loaded);
+  let at = 0;
+  for (const c of chunks) { out.set(c, at); at += c.length; }
+  return out;
+}
+
 /**
  * Load the bundle and create the session. The library tries the providers in order (WebGPU only with an
  * adapter, checked against WASM on a probe window) and sets onnxruntime's wasm paths and threads.
  */
 async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargeter> {
-  const bundle = await loadBundle(msg.modelUrl);
-  const r = await createRetargeter(bundle, {
+  const bundle = loadBundle(msg.modelUrl);
+  bundle.catch(() => undefined); // awaited below
+  const webgpu = msg.executionProviders.includes('webgpu') && (await webGpuAvailability()).ok;
+  const runtime = new URL(webgpu ? 'ort-wasm-simd-threaded.jsep.wasm' : 'ort-wasm-simd-threaded.wasm', msg.wasmPaths).href;
+  const [ort, wasmBinary] = await Promise.all([
+    webgpu ? import('onnxruntime-web') : import('onnxruntime-web/wasm'),
+    fetchBytes(runtime, (loaded, total) => post({ type: 'loading', loaded, total })),
+  ]);
+  ort.env.wasm.wasmBinary = wasmBinary;
+  useOrt(ort);
+  const r = await createRetargeter(await bundle, {
     executionProviders: msg.executionProviders,
     numThreads: msg.numThreads,
     wasmPaths: msg.wasmPaths,
@@ -35,7 +75,6 @@ async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargete
   });
   return r;
 }
-
 async function run(msg: Extract<ToWorker, { type: 'retarget' }>): Promise<void> {
   current?.controller.abort();
   const controller = new AbortController();

@@ -90,10 +90,22 @@ type Ort = typeof OrtModule;
 let ortPromise: Promise<Ort> | null = null;
 let ortConfigured = false;
 
-/** The onnxruntime-web module, imported once on first use. */
+/** The onnxruntime-web module, imported once on first use (unless {@link useOrt} gave one). */
 export function loadOrt(): Promise<Ort> {
   ortPromise ??= import('onnxruntime-web');
   return ortPromise;
+}
+
+/**
+ * Use this onnxruntime-web module for every session instead of importing `onnxruntime-web` (whose runtime
+ * is the WebGPU-capable JSEP build, 29.5 MB): e.g. `await import('onnxruntime-web/wasm')`, the WASM-only
+ * build (14.8 MB of runtime), where WebGPU will not be used. Takes effect only before the first session (or
+ * `loadOrt`/`configureOrt` call); returns false, changing nothing, once a module is in use.
+ */
+export function useOrt(ort: Ort): boolean {
+  if (ortPromise) return false;
+  ortPromise = Promise.resolve(ort);
+  return true;
 }
 
 function isNode(): boolean {

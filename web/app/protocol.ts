@@ -32,6 +32,8 @@ export type ToWorker =
 export type FromWorker =
   | { type: 'ready'; modelName: string; fps: number; backend: Backend; fallbacks: string[] }
   | { type: 'init-error'; message: string }
+  /** The WASM runtime's download while `init` runs (the model, a tenth of its size, arrives alongside): bytes so far, of `total` (0: unknown). */
+  | { type: 'loading'; loaded: number; total: number }
   | { type: 'progress'; id: number; done: number; total: number }
   | { type: 'result'; id: number; motion: PackedMotion; backend: Backend; ms: number }
   | { type: 'error'; id: number; message: string; aborted: boolean };

@@ -41,6 +41,7 @@ export class RetargetClient {
   private nextId = 1;
   private pending = new Map<number, Pending>();
   private initWaiter: { resolve(v: WorkerInfo): void; reject(e: Error): void } | null = null;
+  private onLoading?: (loaded: number, total: number) => void;
 
   constructor(private readonly worker: Worker) {
     worker.onmessage = (e: MessageEvent<FromWorker>) => this.onMessage(e.data);
@@ -53,9 +54,11 @@ export class RetargetClient {
     };
   }
 
-  init(options: InitOptions): Promise<WorkerInfo> {
+  /** Load the model in the worker; `onLoading` hears how much of the WASM runtime has arrived. */
+  init(options: InitOptions, onLoading?: (loaded: number, total: number) => void): Promise<WorkerInfo> {
     return new Promise((resolve, reject) => {
       this.initWaiter = { resolve, reject };
+      this.onLoading = onLoading;
       this.send({ type: 'init', ...options });
     });
   }
@@ -99,6 +102,7 @@ export class RetargetClient {
         this.initWaiter = null;
         break;
       }
+      case 'loading': this.onLoading?.(msg.loaded, msg.total); break;
       case 'init-error': this.initWaiter?.reject(new Error(msg.message)); this.initWaiter = null; break;
       case 'progress': this.pending.get(msg.id)?.onProgress?.(msg.done, msg.total); break;
       case 'result': {

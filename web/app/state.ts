@@ -5,7 +5,8 @@
  * (method, show both, clean feet), the model's state, the error flag and the results of the current source and
  * target. Every result is what the library's `retargetMotion` returned for one method (its raw motion, and the
  * cleaned one when it ran with the clean-up). `current()` is the one derivation of what the page shows and
- * exports: the result of the method on screen, its ghost, both cleaned while "Clean feet" is on. main.ts
+ * exports: the result of the method on screen, its ghost, both cleaned while "Clean feet" is on, and the copy
+ * that stands in while the network's result is being made (drawn, never exported). main.ts
  * changes the state on user actions and draws from `current()`.
  *
  * ```ts
@@ -70,6 +71,11 @@ export interface Current {
   tdcn: Result | null;
   /** Whether `shown` and `ghost` are the clean-feet versions. */
   feetCleaned: boolean;
+  /**
+   * The copy (cleaned alike) that may stand in while the network's result is being made: set only when the
+   * method on screen is the network, its result is not there yet and the model has not failed.
+   */
+  preview: Shown | null;
 }
 
 /** A motion with its world positions `[F, J, 3]` (cm). */
@@ -192,6 +198,7 @@ export class PageState {
     const look = (r: Result | null): Shown | null => (r && cleanFeet ? r.cleaned ?? null : r);
     const shown = look(result);
     const ghost = showBoth && shown ? look(other) : null;
-    return { method, otherMethod, result, shown, ghost, tdcn: this.resultOf('tdcn'), feetCleaned: cleanFeet && !!shown };
+    const preview = method === 'tdcn' && !result && this.model !== 'failed' ? look(other) : null;
+    return { method, otherMethod, result, shown, ghost, tdcn: this.resultOf('tdcn'), feetCleaned: cleanFeet && !!shown, preview };
   }
 }
