@@ -23,7 +23,7 @@ import { MappingPanel } from './app/mapping-panel.js';
 import { MethodSwitch, type Method } from './app/method-switch.js';
 import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
-import { RememberingRetargeter, RetargetClient, isAbort } from './app/retarget-client.js';
+import { RememberingRetargeter, RetargetClient, isAbort, type WorkerInfo } from './app/retarget-client.js';
 import { createStage } from './app/scene.js';
 import { PageState, type CharacterTarget, type Current, type Shown, type SourceFile } from './app/state.js';
 import { ClipPicker, FORMAT_LABEL, describeSource, readSource, sourceFileOf } from './app/source-panel.js';
@@ -625,17 +625,24 @@ window.__tdcn = {
 
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
-const client = new RetargetClient(new Worker(new URL('./worker.ts', import.meta.url), { type: 'module' }));
+const initOptions = (url: string) => ({
+  modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
+});
+const onLoading = (loaded: number, total: number) => status.loadProgress(loaded, total);
+// The worker starts loading the first model as it starts (before this thread's first render).
+const first = RetargetClient.create(initOptions(MODEL_URL), onLoading);
+const client = first.client;
 /** What `retargetMotion` runs the network with: the worker, its answers remembered per clip and target. */
 const network = new RememberingRetargeter(client);
-let modelReady: Promise<void> = loadModel(MODEL_URL);
+let modelReady: Promise<void> = loadModel(MODEL_URL, first.ready);
 
-/** (Re)load the model bundle at `url` in the worker; the loaded clips and target stay, the network result is redone. */
-function loadModel(url: string): Promise<void> {
+/**
+ * (Re)load the model bundle at `url` in the worker (or await the load `started` already); the loaded clips
+ * and target stay, the network result is redone.
+ */
+function loadModel(url: string, started?: Promise<WorkerInfo>): Promise<void> {
   state.model = 'loading';
-  const ready = client.init({
-    modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
-  }, (loaded, total) => status.loadProgress(loaded, total)).then((info) => {
+  const ready = (started ?? client.init(initOptions(url), onLoading)).then((info) => {
     state.model = 'ready';
     methods.setTdcnAvailable(true);
     status.setBackend(info.backend);

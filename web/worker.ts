@@ -102,11 +102,19 @@ async function run(msg: Extract<ToWorker, { type: 'retarget' }>): Promise<void> 
   }
 }
 
+function startInit(msg: Extract<ToWorker, { type: 'init' }>): void {
+  retargeter = init(msg);
+  retargeter.catch((err: unknown) => post({ type: 'init-error', message: err instanceof Error ? err.message : String(err) }));
+}
+
+// The first `init` comes in the worker's name (see RetargetClient.create): it starts as the worker does, not
+// when the page's thread, busy with its first render, gets round to delivering a message.
+if (scope.name.startsWith('{')) startInit(JSON.parse(scope.name) as Extract<ToWorker, { type: 'init' }>);
+
 scope.onmessage = (e: MessageEvent<ToWorker>) => {
   const msg = e.data;
   if (msg.type === 'init') {
-    retargeter = init(msg);
-    retargeter.catch((err: unknown) => post({ type: 'init-error', message: err instanceof Error ? err.message : String(err) }));
+    startInit(msg);
   } else if (msg.type === 'retarget') {
     void run(msg);
   } else if (msg.type === 'cancel') {

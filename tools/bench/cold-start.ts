@@ -1,5 +1,5 @@
 /**
- * Cold start of the built page: `npx tsx tools/bench/cold-start.ts [--runs 3] [--site DIR]... [--label NAME]...`
+ * Cold start of the built page: `npx tsx tools/bench/cold-start.ts [--runs 3] [--site DIR]... [--label NAME]... [--verbose]`
  *
  * Builds the page of this tree (`vite build` to a temp dir) unless `--site` names built sites (e.g. a build of
  * the page before a change, for the baseline; several `--site` are measured in turn, run by run, so drift hits
@@ -64,9 +64,10 @@ export async function countingServer(dir: string): Promise<{ origin: string; ser
     if (existsSync(file) && statSync(file).isDirectory()) file = path.join(file, 'index.html');
     if (!existsSync(file)) { res.writeHead(404).end('not found'); return; }
     const body = readFileSync(file);
-    res.writeHead(200, { 'Content-Type': TYPES[path.extname(file)] ?? 'application/octet-stream', 'Cache-Control': 'no-store' });
+    res.writeHead(200, { 'Content-Type': TYPES[path.extname(file)] ?? 'application/octet-stream', 'Content-Length': body.length, 'Cache-Control': 'no-store' });
     res.end(body);
     served.push({ path: rel, bytes: body.length, kind: kindOf(rel), at: Date.now() });
+    if (process.env.COLD_LOG) console.log('served', rel, Date.now());
   });
   const port = await freePort();
   await new Promise<void>((r) => server.listen(port, '127.0.0.1', () => r()));
@@ -108,9 +109,10 @@ export async function measureColdStart(url: string, served: Served[], timeoutMs 
     const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
     const page = await context.newPage();
     const errors: string[] = [];
-    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); if (process.env.COLD_LOG) console.log(m.text()); });
     page.on('pageerror', (e) => errors.push(e.message));
     await page.addInitScript({ content: WATCH_PAGE });
+    if (process.env.COLD_LOG) console.log('goto', Date.now());
     await page.goto(url);
     await page.waitForFunction(() => {
       const b = document.body;
@@ -148,7 +150,7 @@ export function formatBytes(b: Record<ByteKind, number>): string {
 
 async function main(): Promise<void> {
   const { values } = parseArgs({
-    options: { runs: { type: 'string', default: '3' }, site: { type: 'string', multiple: true }, label: { type: 'string', multiple: true } },
+    options: { runs: { type: 'string', default: '3' }, verbose: { type: 'boolean', default: false }, site: { type: 'string', multiple: true }, label: { type: 'string', multiple: true } },
   });
   const runs = Number(values.runs);
   const built = values.site?.length ? null : buildSite();
@@ -166,7 +168,9 @@ async function main(): Promise<void> {
         results[i].push(c);
         console.log(`${labels[i]} run ${r + 1}: first motion ${c.motionMs.toFixed(0)} ms (${c.firstShown}) · network result ${c.networkMs.toFixed(0)} ms · ` +
           `${c.backend} · ${formatBytes(c.bytes)}${c.errors.length ? ` · errors: ${c.errors.join(' | ')}` : ''}`);
-        console.log(`  files: ${c.files.filter((f) => f.bytes > 100_000).map((f) => `${f.path} ${mb(f.bytes)}`).join(', ')}`);
+        const t0 = c.files[0]?.at ?? 0;
+        console.log(`  sent (ms after the page's request, file, size): ${c.files.filter((f) => f.bytes > 100_000).map((f) => `${f.at - t0} ${f.path} ${mb(f.bytes)}`).join(', ')}`);
+        if (values.verbose) console.log(`  status line: ${c.statusTexts.join(' → ')}`);
       }
     }
     console.log(`\nmedians of ${runs} cold starts (WASM, no cache, plain static server, headless Chromium):`);

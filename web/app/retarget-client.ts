@@ -3,8 +3,8 @@
  * older one (its promise rejects with an `AbortError`), so only the latest result ever arrives.
  *
  * ```ts
- * const client = new RetargetClient(new Worker(new URL('../worker.ts', import.meta.url), { type: 'module' }));
- * await client.init({ modelUrl: 'models/default/', wasmPaths: 'ort/', executionProviders: ['webgpu', 'wasm'], numThreads: 1 });
+ * const { client, ready } = RetargetClient.create({ modelUrl: 'models/default/', wasmPaths: 'ort/', executionProviders: ['webgpu', 'wasm'] });
+ * await ready;                                    // another model later: await client.init({ ... })
  * const { motion, backend, ms } = await client.retarget(clip, targetSkeleton, { onProgress });
  * ```
  */
@@ -54,12 +54,29 @@ export class RetargetClient {
     };
   }
 
+  /**
+   * The inference worker (web/worker.ts) with its first model already loading: the `init` travels in the
+   * worker's name, so the worker starts on it as soon as its script runs, without waiting for this thread to
+   * deliver a message. `ready` is that `init`'s answer (see {@link init}).
+   */
+  static create(options: InitOptions, onLoading?: (loaded: number, total: number) => void): { client: RetargetClient; ready: Promise<WorkerInfo> } {
+    const init: ToWorker = { type: 'init', ...options };
+    const worker = new Worker(new URL('../worker.ts', import.meta.url), { type: 'module', name: JSON.stringify(init) });
+    const client = new RetargetClient(worker);
+    return { client, ready: client.waitForInit(onLoading) };
+  }
+
   /** Load the model in the worker; `onLoading` hears how much of the WASM runtime has arrived. */
   init(options: InitOptions, onLoading?: (loaded: number, total: number) => void): Promise<WorkerInfo> {
+    const ready = this.waitForInit(onLoading);
+    this.send({ type: 'init', ...options });
+    return ready;
+  }
+
+  private waitForInit(onLoading?: (loaded: number, total: number) => void): Promise<WorkerInfo> {
     return new Promise((resolve, reject) => {
       this.initWaiter = { resolve, reject };
       this.onLoading = onLoading;
-      this.send({ type: 'init', ...options });
     });
   }
 
