@@ -87,7 +87,7 @@ export function buildSite(): string {
  * In the page before its scripts: the times `data-shown` / `data-state` change, and the status line's texts.
  * A string, not a function: tsx's transform would put helpers into a function's text that the page lacks.
  */
-const WATCH_PAGE = `(() => {
+export const WATCH_PAGE = `(() => {
   const w = window.__cold = { shown: {}, ready: 0, status: [] };
   const look = () => {
     const b = document.body;
