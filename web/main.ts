@@ -625,8 +625,11 @@ window.__tdcn = {
 
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
+declare global { interface Window { __tdcnWebGpu?: boolean } }
+/** The model's load in the worker; with whether index.html's early question found a WebGPU adapter, when answered. */
 const initOptions = (url: string) => ({
   modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
+  webGpuAdapter: window.__tdcnWebGpu,
 });
 const onLoading = (loaded: number, total: number) => status.loadProgress(loaded, total);
 // The worker starts loading the first model as it starts (before this thread's first render).

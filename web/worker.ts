@@ -56,7 +56,19 @@ async function fetchBytes(url: string, onBytes: (loaded: number, total: number) 
 async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargeter> {
   const bundle = loadBundle(msg.modelUrl);
   bundle.catch(() => undefined); // awaited below
-  const webgpu = msg.executionProviders.includes('webgpu') && (await webGpuAvailability()).ok;
+  // Whether WebGPU will be tried: the page's answer when it has one (asking here too, while the page's 3D
+  // view starts, can take a second), else this worker's.
+  let providers = msg.executionProviders;
+  const notUsed: string[] = [];
+  if (providers.includes('webgpu')) {
+    const probe = msg.webGpuAdapter === false ? { ok: false as const, reason: 'the page found no WebGPU adapter' } : await webGpuAvailability();
+    if (!probe.ok) {
+      // Not asked again by the library: the WASM runtime alone is loaded.
+      providers = providers.filter((p) => p !== 'webgpu');
+      notUsed.push(`webgpu: ${probe.reason}`);
+    }
+  }
+  const webgpu = providers.includes('webgpu');
   const runtime = new URL(webgpu ? 'ort-wasm-simd-threaded.jsep.wasm' : 'ort-wasm-simd-threaded.wasm', msg.wasmPaths).href;
   const [ort, wasmBinary] = await Promise.all([
     webgpu ? import('onnxruntime-web') : import('onnxruntime-web/wasm'),
@@ -65,13 +77,14 @@ async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargete
   ort.env.wasm.wasmBinary = wasmBinary;
   useOrt(ort);
   const r = await createRetargeter(await bundle, {
-    executionProviders: msg.executionProviders,
+    // Providers left: none when only WebGPU was asked for and there is none (the library says so).
+    executionProviders: providers.length ? providers : msg.executionProviders,
     numThreads: msg.numThreads,
     wasmPaths: msg.wasmPaths,
   });
   post({
     type: 'ready', modelName: r.meta.name, fps: r.meta.fps, backend: r.backend,
-    fallbacks: r.fallbacks.map((f) => `${f.provider}: ${f.reason}`),
+    fallbacks: [...notUsed, ...r.fallbacks.map((f) => `${f.provider}: ${f.reason}`)],
   });
   return r;
 }

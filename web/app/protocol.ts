@@ -25,7 +25,8 @@ export interface PackedMotion {
 }
 
 export type ToWorker =
-  | { type: 'init'; modelUrl: string; wasmPaths: string; executionProviders: Backend[]; numThreads?: number }
+  /** `webGpuAdapter`: whether the page found a WebGPU adapter (undefined: not known yet; the worker asks itself). */
+  | { type: 'init'; modelUrl: string; wasmPaths: string; executionProviders: Backend[]; numThreads?: number; webGpuAdapter?: boolean }
   | { type: 'retarget'; id: number; source: PackedMotion; target: PackedSkeleton; windowSize?: number }
   | { type: 'cancel'; id: number };
 

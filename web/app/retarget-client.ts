@@ -20,6 +20,8 @@ export interface InitOptions {
   executionProviders: Backend[];
   /** WASM threads; default: the library's (`crossOriginIsolated ? min(4, cores) : 1`). */
   numThreads?: number;
+  /** Whether the page found a WebGPU adapter (index.html asks early); undefined: the worker asks. */
+  webGpuAdapter?: boolean;
 }
 
 export interface WorkerInfo { modelName: string; fps: number; backend: Backend; fallbacks: string[] }
