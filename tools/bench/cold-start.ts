@@ -1,5 +1,5 @@
 /**
- * Cold start of the built page: `npx tsx tools/bench/cold-start.ts [--runs 3] [--site DIR]... [--label NAME]... [--verbose]`
+ * Cold start of the built page: `npx tsx tools/bench/cold-start.ts [--runs 3] [--site DIR]... [--label NAME]... [--verbose] [--webgpu]`
  *
  * Builds the page of this tree (`vite build` to a temp dir) unless `--site` names built sites (e.g. a build of
  * the page before a change, for the baseline; several `--site` are measured in turn, run by run, so drift hits
@@ -12,6 +12,9 @@
  * - `network`: ms to the network's result on screen (`data-shown=tdcn`, or `data-state=ready` without it);
  * - bytes the server sent, by type: wasm, model (`models/`), js (`.js`/`.mjs`), samples, other (html, css...).
  *
+ * `--webgpu` launches Chromium with the tests' SwiftShader WebGPU flags instead (the JSEP runtime's path; SwiftShader
+ * times say nothing about a real GPU). `--verbose` prints the status line's texts; `COLD_LOG=1` the page's console.
+ *
  * `measureColdStart` is also used by tests/e2e/cold-start.test.ts (which asserts the order of things, never times).
  */
 import { execFileSync } from 'node:child_process';
@@ -22,7 +25,7 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
 import { chromium } from 'playwright-core';
-import { BASE_FLAGS, CHROMIUM, ROOT, freePort } from '../../tests/e2e/harness.js';
+import { BASE_FLAGS, CHROMIUM, ROOT, WEBGPU_FLAGS, freePort } from '../../tests/e2e/harness.js';
 
 export type ByteKind = 'wasm' | 'model' | 'js' | 'samples' | 'other';
 export interface Served { path: string; bytes: number; kind: ByteKind; at: number }
@@ -101,10 +104,10 @@ export const WATCH_PAGE = `(() => {
   new MutationObserver(look).observe(document, { subtree: true, attributes: true, childList: true, characterData: true });
 })();`;
 
-/** One cold start of the site served at `url` in a fresh browser (WASM, cold cache). */
-export async function measureColdStart(url: string, served: Served[], timeoutMs = 120_000): Promise<ColdStart> {
+/** One cold start of the site served at `url` in a fresh browser (cold cache; WASM unless `webgpu`: SwiftShader WebGPU). */
+export async function measureColdStart(url: string, served: Served[], timeoutMs = 120_000, webgpu = false): Promise<ColdStart> {
   served.length = 0;
-  const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: BASE_FLAGS });
+  const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: [...BASE_FLAGS, ...(webgpu ? WEBGPU_FLAGS : [])] });
   try {
     const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
     const page = await context.newPage();
@@ -150,7 +153,7 @@ export function formatBytes(b: Record<ByteKind, number>): string {
 
 async function main(): Promise<void> {
   const { values } = parseArgs({
-    options: { runs: { type: 'string', default: '3' }, verbose: { type: 'boolean', default: false }, site: { type: 'string', multiple: true }, label: { type: 'string', multiple: true } },
+    options: { runs: { type: 'string', default: '3' }, verbose: { type: 'boolean', default: false }, webgpu: { type: 'boolean', default: false }, site: { type: 'string', multiple: true }, label: { type: 'string', multiple: true } },
   });
   const runs = Number(values.runs);
   const built = values.site?.length ? null : buildSite();
@@ -164,7 +167,7 @@ async function main(): Promise<void> {
       const order = sites.map((_, i) => i);
       if (r % 2) order.reverse();
       for (const i of order) {
-        const c = await measureColdStart(`${servers[i].origin}/`, servers[i].served);
+        const c = await measureColdStart(`${servers[i].origin}/`, servers[i].served, 300_000, values.webgpu);
         results[i].push(c);
         console.log(`${labels[i]} run ${r + 1}: first motion ${c.motionMs.toFixed(0)} ms (${c.firstShown}) · network result ${c.networkMs.toFixed(0)} ms · ` +
           `${c.backend} · ${formatBytes(c.bytes)}${c.errors.length ? ` · errors: ${c.errors.join(' | ')}` : ''}`);
@@ -173,7 +176,7 @@ async function main(): Promise<void> {
         if (values.verbose) console.log(`  status line: ${c.statusTexts.join(' → ')}`);
       }
     }
-    console.log(`\nmedians of ${runs} cold starts (WASM, no cache, plain static server, headless Chromium):`);
+    console.log(`\nmedians of ${runs} cold starts (${values.webgpu ? 'WebGPU flags (SwiftShader)' : 'WASM'}, no cache, plain static server, headless Chromium):`);
     for (let i = 0; i < sites.length; i++) {
       const rs = results[i];
       console.log(`${labels[i]}: first motion ${median(rs.map((c) => c.motionMs)).toFixed(0)} ms · network result ${median(rs.map((c) => c.networkMs)).toFixed(0)} ms · ` +
