@@ -41,6 +41,24 @@ describe('PageState', () => {
     expect(state.source!.posed.positions.length).toBe(600 * source.clip.skeleton.names.length * 3);
   });
 
+  it('offers the copy as a stand-in while the network\'s result is being made, never in place of a chosen result', async () => {
+    const { state, gen, copy } = await loaded();
+    let c = state.current();
+    expect(c.shown).toBeNull();
+    expect(c.preview?.motion).toBe(copy); // the network is on screen, its result not there yet
+    expect(state.pageState()).toBe('loading'); // ready means the chosen method's result
+    state.view.method = 'copy';
+    expect(state.current().preview).toBeNull();
+    state.view.method = 'tdcn';
+    state.model = 'failed';
+    expect(state.current().preview).toBeNull();
+    state.model = 'ready';
+    expect(state.setResult(gen, await retargetMotion(source, state.targetRig!, { method: 'tdcn', retargeter: tallNetwork }))).toBe(true);
+    c = state.current();
+    expect(c.preview).toBeNull();
+    expect(c.shown?.motion).toBe(c.tdcn!.motion);
+  });
+
   it('shows the method\'s result of the current generation only, and the other as a ghost with "show both"', async () => {
     const { state, gen, copy } = await loaded();
     expect(state.current().result).toBeNull(); // the network has not answered
