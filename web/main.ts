@@ -23,7 +23,8 @@ import { MappingPanel } from './app/mapping-panel.js';
 import { MethodSwitch, type Method } from './app/method-switch.js';
 import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
-import { RememberingRetargeter, RetargetClient, isAbort, type WorkerInfo } from './app/retarget-client.js';
+import { MODEL_URL, first, initOptions, onFirstLoading, params } from './app/early.js';
+import { RememberingRetargeter, isAbort, type WorkerInfo } from './app/retarget-client.js';
 import { createStage } from './app/scene.js';
 import { PageState, type CharacterTarget, type Current, type Shown, type SourceFile } from './app/state.js';
 import { ClipPicker, FORMAT_LABEL, describeSource, readSource, sourceFileOf } from './app/source-panel.js';
@@ -43,14 +44,9 @@ const $ = <T extends HTMLElement>(sel: string): T => {
   return el;
 };
 
-const params = new URLSearchParams(location.search);
-const MODEL_URL = new URL(params.get('model') ?? 'models/default/', document.baseURI).href;
 const SAMPLE_URL = new URL(params.get('sample') ?? 'samples/cmu_01_01_jumps.bvh', document.baseURI).href;
 const DEFAULT_TARGET = params.get('target') ?? 'child';
 const WINDOW = params.has('window') ? Number(params.get('window')) : undefined;
-const THREADS = params.has('threads') ? Number(params.get('threads')) : undefined;
-const PROVIDERS: Backend[] = params.get('backend') === 'wasm' ? ['wasm']
-  : params.get('backend') === 'webgpu' ? ['webgpu'] : ['webgpu', 'wasm'];
 
 // ------------------------------------------------------------------------------------------- elements
 
@@ -625,15 +621,9 @@ window.__tdcn = {
 
 document.body.dataset.state = 'loading';
 status.loadingModel('loading model…');
-declare global { interface Window { __tdcnWebGpu?: boolean } }
-/** The model's load in the worker; with whether index.html's early question found a WebGPU adapter, when answered. */
-const initOptions = (url: string) => ({
-  modelUrl: url, wasmPaths: new URL('ort/', document.baseURI).href, executionProviders: PROVIDERS, numThreads: THREADS,
-  webGpuAdapter: window.__tdcnWebGpu,
-});
 const onLoading = (loaded: number, total: number) => status.loadProgress(loaded, total);
-// The worker starts loading the first model as it starts (before this thread's first render).
-const first = RetargetClient.create(initOptions(MODEL_URL), onLoading);
+// The worker has been loading the first model since before this code loaded (app/early.ts).
+onFirstLoading(onLoading);
 const client = first.client;
 /** What `retargetMotion` runs the network with: the worker, its answers remembered per clip and target. */
 const network = new RememberingRetargeter(client);
