@@ -2,11 +2,17 @@
  * The inference worker: onnxruntime-web runs here, never on the page's thread.
  *
  * Protocol (web/app/protocol.ts): `init` loads the model bundle and creates the retargeter (WebGPU when
- * the worker has a WebGPU adapter, else WASM); `retarget` runs one request and answers `progress`
- * messages, then `result` (typed arrays transferred) or `error`. A new `retarget` aborts the older one
- * (AbortController), and so does `cancel`.
+ * the worker has a WebGPU adapter, else WASM), answering `loading` messages while the runtime downloads;
+ * `retarget` runs one request and answers `progress` messages, then `result` (typed arrays transferred) or
+ * `error`. A new `retarget` aborts the older one (AbortController), and so does `cancel`.
+ *
+ * Only the runtime the backend needs is fetched: with a WebGPU adapter (and 'webgpu' asked for), the default
+ * `onnxruntime-web` entry and its JSEP runtime `ort-wasm-simd-threaded.jsep.wasm` (29.5 MB; it runs the WASM
+ * provider too, for the library's WebGPU check and fallback); without one, `onnxruntime-web/wasm` and the
+ * plain `ort-wasm-simd-threaded.wasm` (14.8 MB). The runtime, the onnxruntime code and the model bundle are
+ * fetched at once, in parallel.
  */
-import { createRetargeter, loadBundle, type Retargeter } from '../src/index.js';
+import { createRetargeter, loadBundle, useOrt, webGpuAvailability, type Retargeter } from '../src/index.js';
 import type { FromWorker, ToWorker } from './app/protocol.js';
 import { packMotion, unpackMotion, unpackSkeleton } from './app/protocol.js';
 
@@ -18,24 +24,70 @@ function post(msg: FromWorker, transfer: Transferable[] = []): void {
   scope.postMessage(msg, transfer);
 }
 
+/** The bytes at `url`, telling `onBytes` how many have arrived (of Content-Length, 0 when unknown). */
+async function fetchBytes(url: string, onBytes: (loaded: number, total: number) => void): Promise<Uint8Array> {
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`HTTP ${res.status} for ${url}`);
+  // A compressed response's Content-Length is the compressed size: no total then.
+  const total = res.headers.get('Content-Encoding') ? 0 : Number(res.headers.get('Content-Length')) || 0;
+  if (!res.body) return new Uint8Array(await res.arrayBuffer());
+  const chunks: Uint8Array[] = [];
+  let loaded = 0, told = -1;
+  const reader = res.body.getReader();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    chunks.push(value);
+    loaded += value.length;
+    const pct = total ? Math.floor((100 * loaded) / total) : Math.floor(loaded / 1e6);
+    if (pct !== told) { told = pct; onBytes(loaded, total); }
+  }
+  if (chunks.length === 1) return chunks[0];
+  const out = new Uint8Array(loaded);
+  let at = 0;
+  for (const c of chunks) { out.set(c, at); at += c.length; }
+  return out;
+}
+
 /**
  * Load the bundle and create the session. The library tries the providers in order (WebGPU only with an
  * adapter, checked against WASM on a probe window) and sets onnxruntime's wasm paths and threads.
  */
 async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargeter> {
-  const bundle = await loadBundle(msg.modelUrl);
-  const r = await createRetargeter(bundle, {
-    executionProviders: msg.executionProviders,
+  const bundle = loadBundle(msg.modelUrl);
+  bundle.catch(() => undefined); // awaited below
+  // Whether WebGPU will be tried: the page's answer when it has one (asking here too, while the page's 3D
+  // view starts, can take a second), else this worker's.
+  let providers = msg.executionProviders;
+  const notUsed: string[] = [];
+  if (providers.includes('webgpu')) {
+    const probe = msg.webGpuAdapter === false ? { ok: false as const, reason: 'the page found no WebGPU adapter' } : await webGpuAvailability();
+    if (!probe.ok) {
+      // Not asked again by the library: the WASM runtime alone is loaded.
+      providers = providers.filter((p) => p !== 'webgpu');
+      notUsed.push(`webgpu: ${probe.reason}`);
+    }
+  }
+  const webgpu = providers.includes('webgpu');
+  const runtime = new URL(webgpu ? 'ort-wasm-simd-threaded.jsep.wasm' : 'ort-wasm-simd-threaded.wasm', msg.wasmPaths).href;
+  const [ort, wasmBinary] = await Promise.all([
+    webgpu ? import('onnxruntime-web') : import('onnxruntime-web/wasm'),
+    fetchBytes(runtime, (loaded, total) => post({ type: 'loading', loaded, total })),
+  ]);
+  ort.env.wasm.wasmBinary = wasmBinary;
+  useOrt(ort);
+  const r = await createRetargeter(await bundle, {
+    // Providers left: none when only WebGPU was asked for and there is none (the library says so).
+    executionProviders: providers.length ? providers : msg.executionProviders,
     numThreads: msg.numThreads,
     wasmPaths: msg.wasmPaths,
   });
   post({
     type: 'ready', modelName: r.meta.name, fps: r.meta.fps, backend: r.backend,
-    fallbacks: r.fallbacks.map((f) => `${f.provider}: ${f.reason}`),
+    fallbacks: [...notUsed, ...r.fallbacks.map((f) => `${f.provider}: ${f.reason}`)],
   });
   return r;
 }
-
 async function run(msg: Extract<ToWorker, { type: 'retarget' }>): Promise<void> {
   current?.controller.abort();
   const controller = new AbortController();
@@ -63,11 +115,19 @@ async function run(msg: Extract<ToWorker, { type: 'retarget' }>): Promise<void> 
   }
 }
 
+function startInit(msg: Extract<ToWorker, { type: 'init' }>): void {
+  retargeter = init(msg);
+  retargeter.catch((err: unknown) => post({ type: 'init-error', message: err instanceof Error ? err.message : String(err) }));
+}
+
+// The first `init` comes in the worker's name (see RetargetClient.create): it starts as the worker does, not
+// when the page's thread, busy with its first render, gets round to delivering a message.
+if (scope.name.startsWith('{')) startInit(JSON.parse(scope.name) as Extract<ToWorker, { type: 'init' }>);
+
 scope.onmessage = (e: MessageEvent<ToWorker>) => {
   const msg = e.data;
   if (msg.type === 'init') {
-    retargeter = init(msg);
-    retargeter.catch((err: unknown) => post({ type: 'init-error', message: err instanceof Error ? err.message : String(err) }));
+    startInit(msg);
   } else if (msg.type === 'retarget') {
     void run(msg);
   } else if (msg.type === 'cancel') {

@@ -25,13 +25,16 @@ export interface PackedMotion {
 }
 
 export type ToWorker =
-  | { type: 'init'; modelUrl: string; wasmPaths: string; executionProviders: Backend[]; numThreads?: number }
+  /** `webGpuAdapter`: whether the page found a WebGPU adapter (undefined: not known yet; the worker asks itself). */
+  | { type: 'init'; modelUrl: string; wasmPaths: string; executionProviders: Backend[]; numThreads?: number; webGpuAdapter?: boolean }
   | { type: 'retarget'; id: number; source: PackedMotion; target: PackedSkeleton; windowSize?: number }
   | { type: 'cancel'; id: number };
 
 export type FromWorker =
   | { type: 'ready'; modelName: string; fps: number; backend: Backend; fallbacks: string[] }
   | { type: 'init-error'; message: string }
+  /** The WASM runtime's download while `init` runs (the model, a tenth of its size, arrives alongside): bytes so far, of `total` (0: unknown). */
+  | { type: 'loading'; loaded: number; total: number }
   | { type: 'progress'; id: number; done: number; total: number }
   | { type: 'result'; id: number; motion: PackedMotion; backend: Backend; ms: number }
   | { type: 'error'; id: number; message: string; aborted: boolean };
