@@ -3,6 +3,9 @@
  * the common files that are none of them, so that a wrong drop gets one line naming what it is.
  */
 import type { MotionFormat } from '../types.js';
+import type { GltfJson } from '../gltf/container.js';
+import { isAsciiFbx, isBinaryFbx } from '../fbx/header.js';
+import { isVrma } from '../vrma/read.js';
 
 /** What {@link sniffFormat} found. `format` is set for a readable motion format; `what` always describes it. */
 export interface Sniffed {
@@ -48,7 +51,8 @@ function describeGltf(json: GltfJsonShape | null, glb: boolean): Sniffed {
   const animations = Array.isArray(json?.animations) ? json!.animations.length : 0;
   const vrm = has('VRMC_vrm') || has('VRM');
   const container = glb ? 'GLB' : 'glTF JSON';
-  if (has('VRMC_vrm_animation')) return { format: 'vrma', what: `a VRM Animation (${container})`, gltf: { glb, vrm, animations } };
+  // The VRMA reader's own test of the extension, so sniffing and reading cannot disagree.
+  if (json && isVrma(json as GltfJson)) return { format: 'vrma', what: `a VRM Animation (${container})`, gltf: { glb, vrm, animations } };
   return { format: 'gltf', what: vrm ? `a VRM character (${container})` : `a glTF file (${container})`, gltf: { glb, vrm, animations } };
 }
 
@@ -82,7 +86,7 @@ function looksLikeText(bytes: Uint8Array): boolean {
  */
 export function sniffFormat(bytes: Uint8Array): Sniffed {
   if (bytes.length === 0) return { format: null, what: 'an empty file (0 bytes)' };
-  if (ascii(bytes, 0, 18) === 'Kaydara FBX Binary') {
+  if (isBinaryFbx(bytes)) {
     const version = bytes.length >= 27 ? new DataView(bytes.buffer, bytes.byteOffset + 23, 4).getUint32(0, true) : NaN;
     return { format: 'fbx', what: `binary FBX${Number.isFinite(version) ? ` ${(version / 1000).toFixed(1)}` : ''}` };
   }
@@ -93,7 +97,7 @@ export function sniffFormat(bytes: Uint8Array): Sniffed {
     return { format: null, what: `binary data of no format this library reads (first bytes ${hex})` };
   }
   const head = textStart(bytes);
-  if (/^;\s*FBX/.test(head) || /^FBXHeaderExtension\s*:/m.test(head)) return { format: 'fbx', what: 'ASCII FBX' };
+  if (isAsciiFbx(bytes)) return { format: 'fbx', what: 'ASCII FBX' };
   if (head.startsWith('{')) {
     if (/"asset"\s*:/.test(head) || /"VRMC_vrm_animation"/.test(head)) {
       let json: GltfJsonShape | null = null;
