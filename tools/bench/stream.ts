@@ -7,8 +7,8 @@
  * onnxruntime-web WASM, one thread, under Node. The clip is LAFAN1 test.bvh (.cache/data, `python -m training
  * fetch`) at the model's 30 fps, cycled, onto the `child` preset. Side by side in one process, in rounds (the
  * CPU is shared: quote medians and ratios): batch `retarget` of `--frames` frames (ms per frame), the step engine
- * at lookahead 40 and 0, and the window engine at lookahead 40 (each push timed alone: median and 99th
- * percentile). Then `--long` frames through the step engine (or as many as fit in `--long-seconds`), RSS and heap
+ * at the exact lookahead (padRight: 40 centred, 0 causal) and at 0, and the window engine at padRight (each push
+ * timed alone: median and 99th percentile), with the latency in frames and ms. Then `--long` frames through the step engine (or as many as fit in `--long-seconds`), RSS and heap
  * sampled every 10,000 frames.
  */
 import { readFileSync } from 'node:fs';
@@ -51,26 +51,33 @@ async function timePushes(s: StreamRetargeter, n: number, warm = 100): Promise<n
 
 const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'], numThreads: 1 });
 const batchClip: Motion = { ...clip, frameCount: FRAMES, rotations: clip.rotations.slice(0, FRAMES * J * 4), rootPositions: clip.rootPositions.slice(0, FRAMES * 3) };
-const step40 = await createStreamRetargeter({ bundle, source: clip.skeleton, target });
-const step0 = await createStreamRetargeter({ bundle, source: clip.skeleton, target, lookahead: 0 });
-const win40 = await createStreamRetargeter({ bundle, source: clip.skeleton, target, engine: 'window' });
+// The lookaheads worth timing: the exact one (padRight: 40 for the centred model, 0 for the causal one) and 0.
+const PR = bundle.meta.padRight;
+const lookaheads = [...new Set([PR, 0])];
+const engines: { key: string; lookahead: number; s: StreamRetargeter; pushes: number }[] = [];
+for (const lookahead of lookaheads) {
+  engines.push({ key: `step${lookahead}`, lookahead, s: await createStreamRetargeter({ bundle, source: clip.skeleton, target, lookahead }), pushes: lookahead === PR ? FRAMES : Math.round(FRAMES / 4) });
+}
+engines.push({ key: `window${PR}`, lookahead: PR, s: await createStreamRetargeter({ bundle, source: clip.skeleton, target, engine: 'window' }), pushes: Math.round(FRAMES / 10) });
 await retargeter.retarget(batchClip, target); // warm-up
-const rows: Record<string, number[][]> = { batch: [], step40: [], step0: [], window40: [] };
+const rows: Record<string, number[][]> = { batch: [] };
+for (const e of engines) rows[e.key] = [];
 for (let r = 0; r < ROUNDS; r++) {
   const t0 = performance.now();
   await retargeter.retarget(batchClip, target);
   rows.batch.push([(performance.now() - t0) / FRAMES]);
-  rows.step40.push(await timePushes(step40, FRAMES));
-  rows.step0.push(await timePushes(step0, Math.round(FRAMES / 4)));
-  rows.window40.push(await timePushes(win40, Math.round(FRAMES / 10)));
+  for (const e of engines) rows[e.key].push(await timePushes(e.s, e.pushes));
 }
 const batchMs = median(rows.batch.flat());
-console.log(`model ${values.model}, WASM 1 thread, Node ${process.version}; ${ROUNDS} rounds side by side`);
+const fps = bundle.meta.fps;
+console.log(`model ${values.model} (padLeft ${bundle.meta.padLeft}, padRight ${PR}${bundle.meta.causal ? ', causal' : ''}), WASM 1 thread, Node ${process.version}; ${ROUNDS} rounds side by side`);
 console.log(`batch retarget, ${FRAMES} frames: ${batchMs.toFixed(3)} ms per frame (median of rounds: ${rows.batch.flat().map((x) => x.toFixed(3)).join(', ')})`);
-for (const k of ['step40', 'step0', 'window40'] as const) {
-  const all = rows[k].flat();
+for (const e of engines) {
+  const all = rows[e.key].flat();
   const med = median(all);
-  console.log(`${k.padEnd(9)} per push: median ${med.toFixed(3)} ms, p99 ${quant(all, 0.99).toFixed(3)} ms (${all.length} pushes; ${(med / batchMs).toFixed(2)}x the batch per-frame cost)`);
+  // latency: the lookahead's frames of waiting at the source's rate, plus the push that completes the frame
+  const latencyMs = (e.lookahead / fps) * 1000 + med;
+  console.log(`${e.key.padEnd(9)} per push: median ${med.toFixed(3)} ms, p99 ${quant(all, 0.99).toFixed(3)} ms (${all.length} pushes; ${(med / batchMs).toFixed(2)}x the batch per-frame cost); latency ${e.s.latencyFrames} frames = ${latencyMs.toFixed(1)} ms at ${fps} fps`);
 }
 
 // Long run: RSS over many frames.
@@ -90,5 +97,5 @@ for (; k < LONG; k++) {
 const rss1 = process.memoryUsage().rss;
 console.log(`long stream: ${k} frames pushed (${out} out) in ${((performance.now() - t0) / 1000).toFixed(1)} s; RSS ${(rss0 / 2 ** 20).toFixed(1)} -> ${(rss1 / 2 ** 20).toFixed(1)} MiB`);
 for (const s of samples) console.log(`  ${s}`);
-for (const s of [step40, step0, win40, long]) await s.dispose();
+for (const s of [...engines.map((e) => e.s), long]) await s.dispose();
 await retargeter.dispose();
