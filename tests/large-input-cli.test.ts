@@ -5,7 +5,7 @@
  */
 import { describe, expect, it } from 'vitest';
 import { spawnSync } from 'node:child_process';
-import { existsSync, mkdtempSync, openSync, writeSync, closeSync, statSync } from 'node:fs';
+import { existsSync, mkdtempSync, openSync, writeSync, closeSync, statSync, truncateSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { humanoid, rigBvh } from './helpers/rigs.js';
@@ -60,6 +60,20 @@ describe('a 1,000,000-frame clip through the CLI', () => {
       // "At once": a bound against a hang, far below the minutes a full read took.
       expect(r.ms).toBeLessThan(30_000);
     }
+    expect(existsSync(out)).toBe(false);
+  });
+});
+
+describe('a character file above the limit', () => {
+  it('retarget onto it is refused at once, naming the file and the 512 MiB limit, before anything is read', () => {
+    const dir = mkdtempSync(join(tmpdir(), 'tdcn-bigchar-'));
+    const glb = join(dir, 'huge.glb'), out = join(dir, 'out.bvh');
+    closeSync(openSync(glb, 'w'));
+    truncateSync(glb, 600 * 2 ** 20); // sparse: no disk used, but fstat says 600 MiB
+    const r = run(['retarget', join(ROOT, '.cache', 'data', 'test.bvh'), '--target', glb, '-o', out, '--method', 'copy']);
+    expect(r.code).toBe(1);
+    expect(r.stderr).toMatch(/huge\.glb: the file is 600 MiB, above the limit of 512 MiB for a character file/);
+    expect(r.rssMB).toBeLessThan(400); // the 600 MiB were never allocated
     expect(existsSync(out)).toBe(false);
   });
 });

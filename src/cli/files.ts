@@ -4,7 +4,7 @@
  * and the batch workers both use them, so no command module imports another.
  */
 import {
-  accessSync, closeSync, constants, existsSync, fstatSync, openSync, readFileSync, readSync, renameSync, statSync,
+  accessSync, closeSync, constants, existsSync, fstatSync, openSync, readSync, renameSync, statSync,
   unlinkSync, writeFileSync,
 } from 'node:fs';
 import { basename, dirname, join, resolve } from 'node:path';
@@ -43,15 +43,21 @@ export function readText(path: string): string {
   return decodeBvhBytes(readLimited(path));
 }
 
-/** The bytes of a motion file, refusing at once a file above {@link MAX_BVH_BYTES} (the limit of every format). */
-export function readLimited(path: string): Uint8Array {
+/** The largest character file (GLB/glTF/VRM with its textures) the CLI reads; a larger one is refused at once. */
+export const MAX_CHARACTER_BYTES = 512 * 1024 * 1024;
+
+/**
+ * The bytes of a file, refusing at once one above `limit` (default {@link MAX_BVH_BYTES}, the limit of every
+ * motion format; `what` names the kind of file in the message).
+ */
+export function readLimited(path: string, limit = MAX_BVH_BYTES, what = 'one motion file', advice = 'split the clip into shorter files'): Uint8Array {
   let fd: number | undefined;
   try {
     fd = openSync(path, 'r');
     const size = fstatSync(fd).size;
-    if (size > MAX_BVH_BYTES) {
+    if (size > limit) {
       throw new FileError(`${path}: the file is ${(size / 2 ** 20).toFixed(0)} MiB, above the limit of ` +
-        `${MAX_BVH_BYTES / 2 ** 20} MiB for one motion file; split the clip into shorter files`);
+        `${limit / 2 ** 20} MiB for ${what}; ${advice}`);
     }
     const bytes = new Uint8Array(size);
     for (let done = 0; done < size;) {
@@ -146,13 +152,9 @@ export const CHARACTER_FILE = /\.(glb|gltf|vrm)$/i;
 /** A motion file whose skeleton can be a target (written as BVH on its joints). */
 export const MOTION_FILE = /\.(bvh|fbx|vrma)$/i;
 
+/** The bytes of a character file or one of its resources, refusing at once one above {@link MAX_CHARACTER_BYTES}. */
 export function readBytes(path: string): Uint8Array {
-  try {
-    return new Uint8Array(readFileSync(path));
-  } catch (e) {
-    const err = e as NodeJS.ErrnoException;
-    throw new FileError(`${path}: cannot read file (${err.code ?? err.message})`);
-  }
+  return readLimited(path, MAX_CHARACTER_BYTES, 'a character file', 'reduce its textures or mesh');
 }
 
 /** A character file and, for a .gltf, the separate files its buffers and images name (read next to it). */
@@ -169,7 +171,10 @@ export function gltfResources(path: string, bytes: Uint8Array): Record<string, U
   for (const item of [...(json.buffers ?? []), ...(json.images ?? [])]) {
     if (!item.uri || item.uri.startsWith('data:')) continue;
     const rel = decodeURIComponent(item.uri);
-    try { resources[rel] = new Uint8Array(readFileSync(join(dirname(path), rel))); } catch { /* the reader names the missing file */ }
+    try { resources[rel] = readBytes(join(dirname(path), rel)); } catch (e) {
+      if (e instanceof FileError && !/cannot read file/.test(e.message)) throw e; // too large: say so
+      /* missing or unreadable: the reader names the missing file */
+    }
   }
   return resources;
 }
