@@ -13,7 +13,7 @@ import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import {
   AnimationMixer, Bone, LoopOnce, BoxGeometry, Float32BufferAttribute, MeshStandardMaterial, Object3D, Quaternion,
-  Scene, Skeleton, SkinnedMesh, Texture, Uint16BufferAttribute, Vector3, type AnimationClip,
+  Scene, Skeleton, SkinnedMesh, Texture, Uint16BufferAttribute, Vector3, type AnimationClip, type Material,
 } from 'three';
 import { GLTFExporter } from 'three/examples/jsm/exporters/GLTFExporter.js';
 import { GLTFLoader, type GLTF, type GLTFParser } from 'three/examples/jsm/loaders/GLTFLoader.js';
@@ -130,28 +130,7 @@ export async function makeHumanoidGlb(options: HumanoidOptions = {}): Promise<Ui
   }
   root.add(bones[0]);
   scene.updateMatrixWorld(true);
-  // One small box per bone, at the bone's rest position, fully weighted to it.
-  const positions: number[] = [], skinIndex: number[] = [], skinWeight: number[] = [], index: number[] = [];
-  all.forEach((b, j) => {
-    const box = new BoxGeometry(0.04, 0.04, 0.04).toNonIndexed();
-    const at = b.getWorldPosition(new Vector3());
-    const p = box.getAttribute('position');
-    const base = positions.length / 3;
-    for (let i = 0; i < p.count; i++) {
-      positions.push(p.getX(i) + at.x, p.getY(i) + at.y, p.getZ(i) + at.z);
-      skinIndex.push(j, 0, 0, 0);
-      skinWeight.push(1, 0, 0, 0);
-      index.push(base + i);
-    }
-  });
-  const geometry = new BoxGeometry();
-  geometry.setIndex(index);
-  geometry.setAttribute('position', new Float32BufferAttribute(positions, 3));
-  geometry.deleteAttribute('normal');
-  geometry.deleteAttribute('uv');
-  geometry.setAttribute('skinIndex', new Uint16BufferAttribute(skinIndex, 4));
-  geometry.setAttribute('skinWeight', new Float32BufferAttribute(skinWeight, 4));
-  const mesh = new SkinnedMesh(geometry, new MeshStandardMaterial({ color: 0x8899aa }));
+  const mesh = boxSkinnedMesh(all, 0.04, new MeshStandardMaterial({ color: 0x8899aa }));
   mesh.name = 'Body';
   scene.add(mesh);
   scene.updateMatrixWorld(true);
@@ -266,3 +245,30 @@ export function mixerPositions(gltf: GLTF, nodeObject: Map<number, Object3D>, cl
   return out;
 }
 
+/**
+ * A skinned mesh of one small box (edge `size` m) per bone at the bone's rest world position, each box fully
+ * weighted to its bone; the caller adds it to the scene (world matrices updated) and binds the skeleton.
+ */
+export function boxSkinnedMesh(bones: Object3D[], size: number, material: Material): SkinnedMesh {
+  const positions: number[] = [], skinIndex: number[] = [], skinWeight: number[] = [], index: number[] = [];
+  bones.forEach((b, j) => {
+    const box = new BoxGeometry(size, size, size).toNonIndexed();
+    const at = b.getWorldPosition(new Vector3());
+    const p = box.getAttribute('position');
+    const base = positions.length / 3;
+    for (let i = 0; i < p.count; i++) {
+      positions.push(p.getX(i) + at.x, p.getY(i) + at.y, p.getZ(i) + at.z);
+      skinIndex.push(j, 0, 0, 0);
+      skinWeight.push(1, 0, 0, 0);
+      index.push(base + i);
+    }
+  });
+  const geometry = new BoxGeometry();
+  geometry.setIndex(index);
+  geometry.setAttribute('position', new Float32BufferAttribute(positions, 3));
+  geometry.deleteAttribute('normal');
+  geometry.deleteAttribute('uv');
+  geometry.setAttribute('skinIndex', new Uint16BufferAttribute(skinIndex, 4));
+  geometry.setAttribute('skinWeight', new Float32BufferAttribute(skinWeight, 4));
+  return new SkinnedMesh(geometry, material);
+}

@@ -5,15 +5,14 @@
  * made into a clip for that model with `createVRMAnimationClip` and played with AnimationMixer.
  */
 import {
-  AnimationMixer, Bone, BoxGeometry, Float32BufferAttribute, LoopOnce, MeshStandardMaterial, Quaternion, Scene,
-  Skeleton as ThreeSkeleton, SkinnedMesh, Uint16BufferAttribute, Vector3,
+  AnimationMixer, Bone, LoopOnce, MeshStandardMaterial, Quaternion, Scene, Skeleton as ThreeSkeleton, Vector3,
 } from 'three';
 import { GLTFExporter } from 'three/examples/jsm/exporters/GLTFExporter.js';
 import { GLTFLoader, type GLTF } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { VRMLoaderPlugin, type VRM } from '@pixiv/three-vrm';
 import { createVRMAnimationClip, VRMAnimationLoaderPlugin, type VRMAnimation } from '@pixiv/three-vrm-animation';
 import type { Skeleton } from '../../src/types.js';
-import { installFileReader } from './characters.js';
+import { boxSkinnedMesh, installFileReader } from './characters.js';
 
 /** VRM bone names in canonical joint order (written here, not taken from the library). */
 export const VRM_BONE_ORDER = ['hips', 'spine', 'chest', 'upperChest', 'neck', 'head', 'leftUpperLeg', 'leftLowerLeg',
@@ -56,27 +55,7 @@ export async function makeVrm1Glb(skeleton: Skeleton, hipsHeightCm: number, opti
   const scene = new Scene();
   scene.add(bones[0]);
   scene.updateMatrixWorld(true);
-  const positions: number[] = [], skinIndex: number[] = [], skinWeight: number[] = [], index: number[] = [];
-  bones.forEach((b, j) => {
-    const box = new BoxGeometry(0.03, 0.03, 0.03).toNonIndexed();
-    const at = b.getWorldPosition(new Vector3());
-    const p = box.getAttribute('position');
-    const base = positions.length / 3;
-    for (let i = 0; i < p.count; i++) {
-      positions.push(p.getX(i) + at.x, p.getY(i) + at.y, p.getZ(i) + at.z);
-      skinIndex.push(j, 0, 0, 0);
-      skinWeight.push(1, 0, 0, 0);
-      index.push(base + i);
-    }
-  });
-  const geometry = new BoxGeometry();
-  geometry.setIndex(index);
-  geometry.setAttribute('position', new Float32BufferAttribute(positions, 3));
-  geometry.deleteAttribute('normal');
-  geometry.deleteAttribute('uv');
-  geometry.setAttribute('skinIndex', new Uint16BufferAttribute(skinIndex, 4));
-  geometry.setAttribute('skinWeight', new Float32BufferAttribute(skinWeight, 4));
-  const mesh = new SkinnedMesh(geometry, new MeshStandardMaterial());
+  const mesh = boxSkinnedMesh(bones, 0.03, new MeshStandardMaterial());
   mesh.name = 'Body';
   scene.add(mesh);
   scene.updateMatrixWorld(true);
