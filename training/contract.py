@@ -32,6 +32,41 @@ HEIGHT_JOINTS: list[str] = list(CANONICAL["heightJoints"])
 #: The four foot and toe joints in the order of contact arrays ``(F, 4)``: left foot, left toe, right foot, right toe.
 FOOT_JOINTS: list[str] = [*CANONICAL["footJoints"]["left"], *CANONICAL["footJoints"]["right"]]
 
+
+
+def _mirror_map() -> list[int]:
+    """The left/right map (canonical.json ``mirror.pairs``) as an index permutation ``(22,)``, checked: a joint in
+    at most one pair, the map preserves the tree (``parent(m(j)) = m(parent(j))``), and every unpaired joint and
+    every pair is mirror-symmetric in the T-pose (bone direction x -> -x)."""
+    where = "contract/canonical.json mirror.pairs"
+    m = list(range(NUM_JOINTS))
+    seen: set[str] = set()
+    for k, pair in enumerate(CANONICAL["mirror"]["pairs"]):
+        if len(pair) != 2:
+            raise ValueError(f"{where}[{k}]: expected two joint names, got {pair!r}")
+        for n in pair:
+            if n not in JOINTS:
+                raise ValueError(f"{where}[{k}]: unknown joint {n!r}")
+            if n in seen:
+                raise ValueError(f"{where}[{k}]: joint {n!r} is in two pairs")
+            seen.add(n)
+        a, b = JOINTS.index(pair[0]), JOINTS.index(pair[1])
+        m[a], m[b] = b, a
+    dirs = CANONICAL["boneDirections"]
+    for j in range(NUM_JOINTS):
+        p, pm = PARENTS[j], PARENTS[m[j]]
+        if (p < 0) != (pm < 0) or (p >= 0 and m[p] != pm):
+            raise ValueError(f"{where}: {JOINTS[j]} -> {JOINTS[m[j]]} does not preserve the parents")
+        if dirs[j] is not None:
+            d, e = dirs[j], dirs[m[j]]
+            if max(abs(d[0] + e[0]), abs(d[1] - e[1]), abs(d[2] - e[2])) > 1e-6:
+                raise ValueError(f"{where}: {JOINTS[j]} -> {JOINTS[m[j]]}: bone directions {d} and {e} are not mirror images")
+    return m
+
+
+#: The left/right map: ``MIRROR_JOINTS[j]`` is the joint j becomes in a mirrored motion (itself on the midline).
+MIRROR_JOINTS: list[int] = _mirror_map()
+
 #: The network's per-frame input blocks ``(name, channels)`` in order (p, q, r, s), and its output blocks (q, r).
 INPUT_BLOCKS: list[tuple[str, int]] = [(b["name"], int(b["size"])) for b in PROTOCOL["features"]["inputBlocks"]]
 OUTPUT_BLOCKS: list[tuple[str, int]] = [(b["name"], int(b["size"])) for b in PROTOCOL["features"]["outputBlocks"]]
@@ -60,7 +95,7 @@ HAND_CONTACT: float = float(_E["selfContact"]["handContact"])
 
 __all__ = [
     "CONTRACT_DIR", "CANONICAL_PATH", "PROTOCOL_PATH", "CANONICAL", "PROTOCOL", "JOINTS", "PARENTS", "NUM_JOINTS",
-    "HEIGHT_JOINTS", "FOOT_JOINTS", "INPUT_BLOCKS", "OUTPUT_BLOCKS", "SHORT_WINDOW", "SHORT_MIN_TAIL",
+    "HEIGHT_JOINTS", "FOOT_JOINTS", "MIRROR_JOINTS", "INPUT_BLOCKS", "OUTPUT_BLOCKS", "SHORT_WINDOW", "SHORT_MIN_TAIL",
     "FLOOR_PERCENTILE", "CONTACT_SPEED", "CONTACT_HEIGHT", "BELOW_FLOOR_TOLERANCE_CM", "UNIFORM_SCALES",
     "CAPSULES", "CAPSULE_NEIGHBOUR_HOPS", "HAND_CAPSULES", "HAND_CONTACT",
 ]

@@ -22,6 +22,10 @@ One item (``sample_batch``) is a window of ``window`` output frames with ``pad_l
 real context around it (edge-padded with the segment's first/last frame where the segment ends), so the
 generator's valid convolutions return exactly ``window`` frames. Augmentation (training):
 - random rotation of the whole segment about +Y through its origin (``random_yaw``);
+- mirror image across the body's sagittal plane with probability ``mirror_prob`` (default 0; training/mirror.py:
+  joints swapped left/right, local rotations reflected, root x negated, the source skeleton mirrored and the
+  foot contact columns swapped), so that the data has no side the network could prefer; a target skeleton of
+  another clip is mirrored with the same probability, independently;
 - random global scale of the source skeleton and its root trajectory, uniform in ``scale_range`` (p scales
   with it; r is in heights and does not change);
 - target B: with probability ``same_prob`` B = A (the same scaled skeleton); otherwise the skeleton of a
@@ -48,6 +52,7 @@ from .geometry.fk import forward_kinematics_np
 from .geometry.height import height_np
 from .geometry.quaternion import qmul_np, qnormalize_np, standardize_quaternion_np
 from .metrics import floor_height, foot_contacts
+from .mirror import mirror_contacts, mirror_motion, mirror_offsets, mirror_points
 from .resample import resample_clip
 
 __all__ = [
@@ -82,6 +87,7 @@ DEFAULT_DATA_CONFIG: dict = {
     "same_prob": 0.5,
     "scale_range": [0.5, 1.5],
     "random_yaw": True,
+    "mirror_prob": 0.0,
     "proportion": {"enabled": True, "prob": 0.8, "range": [0.8, 1.25]},
     "val_proportion_range": [0.6, 1.6],
     "split": {
@@ -285,6 +291,9 @@ class MotionDataset:
     ):
         self.cfg = _merged(data_config)
         self.window = int(self.cfg["window"])
+        self.mirror_prob = float(self.cfg.get("mirror_prob", 0.0) or 0.0)
+        if not 0.0 <= self.mirror_prob <= 1.0:
+            raise ValueError(f"data.mirror_prob must be in [0, 1], got {self.cfg.get('mirror_prob')!r}")
         if pad_left is None or pad_right is None:
             raise TypeError("MotionDataset: pad_left and pad_right are required (the generator's pad_left, pad_right)")
         self.pad_left, self.pad_right = int(pad_left), int(pad_right)
@@ -355,6 +364,8 @@ class MotionDataset:
             off = base.copy()
             if prop.get("enabled", True) and rng.uniform() < float(prop.get("prob", 1.0)):
                 off = proportion_change(off, rng, *prop["range"])
+            if self.mirror_prob > 0 and rng.uniform() < self.mirror_prob:
+                off = mirror_offsets(off)
             return off * np.float32(rng.uniform(lo_s, hi_s)), False
         # validation: unseen skeleton if any (half of the time), else out-of-range proportions
         if self.unseen_skeletons and rng.uniform() < 0.5:
@@ -370,6 +381,10 @@ class MotionDataset:
         rot, root, origin, contacts = self._window(seg, rng)
         off_a = seg.clip.offsets.astype(np.float32).copy()
         floor = np.float32(seg.clip.floor)
+        # no draw at mirror_prob 0, so older configs sample exactly the batches they did
+        if train and self.mirror_prob > 0 and rng.uniform() < self.mirror_prob:
+            rot, root, off_a = mirror_motion(rot, root, off_a)
+            origin, contacts = mirror_points(origin), mirror_contacts(contacts)
         if train and self.cfg.get("random_yaw", True):
             a = float(rng.uniform(-math.pi, math.pi))
             qy = _yaw_quat(a)

@@ -22,6 +22,19 @@ hip-height ratio, where the copy puts it):
   above the target floor and the source's height above its floor times the hip ratio (target heights);
 - ``penetration``: the mean over every frame and foot/toe joint of a hinge on how far the output joint is
   below the target floor beyond the source's own depth below its floor (scaled), in target heights.
+
+Self-contact losses (beyond the paper, issue 19; ``self_contact_losses``), on the capsules of the self-contact
+metrics (contract/protocol.json ``evaluation.selfContact``: the same capsules, radii, pairs and threshold as
+``metrics.penetration_metrics`` / ``hand_contact_metrics``), each character with its own radii (fractions of
+its height H):
+- ``self_penetration``: per frame and capsule pair of ``metrics.PENETRATION_PAIRS``, a hinge on the output's
+  overlap ``max(0, r1 + r2 - d) / H(B)`` beyond the source's own overlap ``/ H(A)`` (the capsules are a coarse
+  body model: a source that already overlaps, hands on hips, is not pushed apart, and B = A costs nothing);
+  summed over pairs, averaged over frames (heights);
+- ``hand_contact``: over the (frame, pair)s of ``metrics.HAND_CONTACT_PAIRS`` where the source's surfaces are
+  within ``HAND_CONTACT`` H(A) of each other, the mean ``|g_B / hip(B) - g_A / hip(A)|`` of the signed surface
+  gaps ``g = d - r1 - r2`` (the metric's error, in hip heights); 0 where the source has no hand contact.
+Distances are ``segment_distance``, the metric's closest-point rule in torch with finite gradients.
 """
 
 from __future__ import annotations
@@ -31,8 +44,10 @@ import math
 import torch
 import torch.nn.functional as F
 
+from .contract import CAPSULES, HAND_CONTACT, JOINTS, PARENTS
 from .features import local_positions
 from .geometry.height import FOOT_INDICES, height, hip_height, root_scale
+from .metrics import HAND_CONTACT_PAIRS, PENETRATION_PAIRS
 from .geometry.quaternion import qtwist_angle, qyaw, wrap_angle
 from .skeleton import TWIST_AXES, bone_lengths
 
@@ -51,7 +66,12 @@ __all__ = [
     "quat_norm_loss",
     "orientation_loss",
     "contact_losses",
+    "segment_distance",
+    "capsule_segments",
+    "capsule_overlap",
+    "self_contact_losses",
     "CONTACT_TERMS",
+    "SELF_CONTACT_TERMS",
     "LOSS_TERMS",
     "DEFAULT_WEIGHTS",
 ]
@@ -261,8 +281,11 @@ def orientation_loss(root_rot_a: torch.Tensor, root_rot_b: torch.Tensor, beta: f
 
 #: The contact loss terms ``contact_losses`` returns (config ``loss.weights`` keys).
 CONTACT_TERMS = ("contact_velocity", "contact_height", "penetration")
+#: The self-contact loss terms ``self_contact_losses`` returns (config ``loss.weights`` keys).
+SELF_CONTACT_TERMS = ("self_penetration", "hand_contact")
 #: Every weighted term of the generator loss, in the order the trainer logs them (config ``loss.weights`` keys).
-LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation", *CONTACT_TERMS]
+LOSS_TERMS = ["cycle", "twist", "height", "adversarial", "quat_norm", "orientation", *CONTACT_TERMS,
+              *SELF_CONTACT_TERMS]
 
 
 def contact_losses(
@@ -303,3 +326,91 @@ def contact_losses(
     depth = F.relu(-above_b) - k * F.relu(-above_a)  # cm below the target floor beyond the source's own, scaled
     pen = (F.relu(depth) / h_b).mean()
     return {"contact_velocity": vel, "contact_height": hgt, "penetration": pen}
+
+
+# ------------------------------------------------------------------------------------------ self-contact
+
+#: Squared length (cm^2) below which a segment counts as a point, and the relative squared sine below which two
+#: segments count as parallel (the metric's rule, metrics.SEGMENT_EPS / PARALLEL_EPS).
+_SEG_EPS = 1e-12
+
+
+def segment_distance(p1: torch.Tensor, q1: torch.Tensor, p2: torch.Tensor, q2: torch.Tensor) -> torch.Tensor:
+    """Distance between segments ``p1 q1`` and ``p2 q2``, points ``(..., 3)`` (broadcast) -> ``(...)``, same unit.
+
+    ``metrics.segment_distance`` (Ericson 5.1.9, degenerate cases explicit) in torch: every division has a guarded
+    denominator so that the branches ``torch.where`` does not take cannot put NaN into the gradient; the
+    distance itself has a finite gradient at 0 (``_norm`` with eps 1e-12: 1e-6 below the exact distance)."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = (d1 * d1).sum(-1)
+    e = (d2 * d2).sum(-1)
+    f = (d2 * r).sum(-1)
+    c = (d1 * r).sum(-1)
+    b = (d1 * d2).sum(-1)
+    pa, pe = a <= _SEG_EPS, e <= _SEG_EPS
+    a_s = torch.where(pa, torch.ones_like(a), a)
+    e_s = torch.where(pe, torch.ones_like(e), e)
+    denom = a * e - b * b
+    general = denom > _SEG_EPS * a * e
+    s = torch.where(general, ((b * f - c * e) / torch.where(general, denom, torch.ones_like(denom))).clamp(0, 1),
+                    torch.zeros_like(a))
+    t = (b * s + f) / e_s
+    s = torch.where(t < 0, (-c / a_s).clamp(0, 1), torch.where(t > 1, ((b - c) / a_s).clamp(0, 1), s))
+    t = t.clamp(0, 1)
+    s_only, t_only = (-c / a_s).clamp(0, 1), (f / e_s).clamp(0, 1)
+    s = torch.where(pe, s_only, s)
+    t = torch.where(pe, torch.zeros_like(t), t)
+    s = torch.where(pa, torch.zeros_like(s), s)
+    t = torch.where(pa, torch.where(pe, torch.zeros_like(t), t_only), t)
+    return _norm(r + d1 * s[..., None] - d2 * t[..., None], 1e-12)
+
+
+_CAP_FROM = [JOINTS.index(c["from"]) for c in CAPSULES]
+_CAP_TO = [JOINTS.index(c["to"]) for c in CAPSULES]
+_CAP_TO_PARENT = [PARENTS[j] for j in _CAP_TO]
+_CAP_EXTEND = [float(c["extend"]) for c in CAPSULES]
+_CAP_RADIUS = [float(c["radius"]) for c in CAPSULES]
+
+
+def capsule_segments(positions: torch.Tensor, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The capsules' segments of world positions ``(B, T, J, 3)`` cm on a skeleton of height ``h`` ``(B,)`` cm ->
+    (starts, ends) ``(B, T, C, 3)`` cm: ``from`` -> ``to`` moved on by ``extend * H`` along parent(to) -> to
+    (``metrics.capsule_segments``)."""
+    a = positions[..., _CAP_FROM, :]
+    b = positions[..., _CAP_TO, :]
+    d = b - positions[..., _CAP_TO_PARENT, :]
+    ext = torch.tensor(_CAP_EXTEND, dtype=positions.dtype, device=positions.device)
+    n = torch.sqrt((d * d).sum(-1, keepdim=True) + 1e-12)
+    move = d / n * (ext[:, None] * h[:, None, None, None])  # zero where extend is 0
+    return a, b + move
+
+
+def capsule_overlap(starts: torch.Tensor, ends: torch.Tensor, h: torch.Tensor, pairs) -> torch.Tensor:
+    """Signed surface gaps of capsule ``pairs`` (list of (i, k)) in heights: ``(d - r_i - r_k) / H``, segments
+    ``(B, T, C, 3)`` cm, h ``(B,)`` cm -> ``(B, T, P)`` (negative: the capsules overlap by that much)."""
+    i = [x for x, _ in pairs]
+    k = [y for _, y in pairs]
+    d = segment_distance(starts[..., i, :], ends[..., i, :], starts[..., k, :], ends[..., k, :])
+    rad = torch.tensor(_CAP_RADIUS, dtype=d.dtype, device=d.device)
+    return d / h[:, None, None] - (rad[i] + rad[k])
+
+
+def self_contact_losses(pos_a: torch.Tensor, offsets_a: torch.Tensor, pos_b: torch.Tensor,
+                        offsets_b: torch.Tensor) -> dict:
+    """The two self-contact terms (module doc) -> ``{"self_penetration", "hand_contact"}`` scalars.
+
+    pos_a ``(B, T, J, 3)`` the source's world positions (cm; no gradient is taken through it), pos_b the output
+    on offsets_b (same T), offsets ``(B, J, 3)`` cm."""
+    h_a, h_b = height(offsets_a), height(offsets_b)
+    with torch.no_grad():
+        sa, ea = capsule_segments(pos_a.detach(), h_a)
+        over_a = F.relu(-capsule_overlap(sa, ea, h_a, PENETRATION_PAIRS))  # (B, T, P) heights of A
+        gap_a = capsule_overlap(sa, ea, h_a, HAND_CONTACT_PAIRS)  # heights of A
+        mask = (gap_a < HAND_CONTACT).to(pos_b.dtype)
+        gap_a_hip = gap_a * (h_a / hip_height(offsets_a))[:, None, None]
+    sb, eb = capsule_segments(pos_b, h_b)
+    over_b = F.relu(-capsule_overlap(sb, eb, h_b, PENETRATION_PAIRS))
+    pen = F.relu(over_b - over_a).sum(-1).mean()
+    gap_b_hip = capsule_overlap(sb, eb, h_b, HAND_CONTACT_PAIRS) * (h_b / hip_height(offsets_b))[:, None, None]
+    hand = (_norm((gap_b_hip - gap_a_hip)[..., None], 1e-12) * mask).sum() / mask.sum().clamp_min(1.0)
+    return {"self_penetration": pen, "hand_contact": hand}

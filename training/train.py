@@ -12,7 +12,8 @@ One step, per batch of windows (see ``training/data.py``):
   discriminator (LSGAN): real = A's window on its own skeleton, fake = B where B != A, Adam step; its inputs
   (Eq. 11, 12, 18 and bone lengths) are edge-padded by its receptive field so that every frame is scored.
   Project additions (issue 11): the root length scale ``model.root_norm`` (features.py), the contact losses
-  (``loss.weights.contact_velocity / contact_height / penetration``, losses.py) and the balancing options of
+  (``loss.weights.contact_velocity / contact_height / penetration``, losses.py), the self-contact losses (issue
+  19: ``loss.weights.self_penetration / hand_contact``, losses.py; logged also when their weight is 0) and the balancing options of
   the adversarial game in ``adversarial``: ``real_label`` (one-sided label smoothing), ``disc_every`` (a
   discriminator step every k generator steps), ``r1_gamma`` (R1 penalty on real inputs), and
   ``model.disc_spectral_norm``; ``optim.disc_lr`` slows the discriminator.
@@ -24,6 +25,7 @@ Outputs in ``--out``: ``checkpoint.pt`` (every ``checkpoint_every`` steps, at th
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import json
 import os
@@ -57,6 +59,8 @@ from .losses import (
     motion_distance,
     orientation_loss,
     quat_norm_loss,
+    SELF_CONTACT_TERMS,
+    self_contact_losses,
     twist_loss,
 )
 from .model import build_discriminator, build_generator
@@ -307,6 +311,10 @@ class Trainer:
         )
         contacts = batch["contacts"].to(dev)[:, pl : pl + W]
         out.update(contact_losses(pos_a, off_a, pos_b, off_b, contacts, batch["floor"].to(dev), self.per_second))
+        # self-contact (issue 19): with both weights 0 the terms are still logged, without a graph
+        w_sc = lc.get("weights", DEFAULT_WEIGHTS)
+        with contextlib.nullcontext() if any(float(w_sc.get(k, 0.0)) > 0 for k in SELF_CONTACT_TERMS) else torch.no_grad():
+            out.update(self_contact_losses(pos_a, off_a, pos_b, off_b))
         fake_feats = disc_features(pos_b, off_b, self.per_second, rn)
         scores = self._disc(discriminator, fake_feats)
         adv = lsgan_generator_loss(scores)
