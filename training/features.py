@@ -11,6 +11,10 @@ World root of the result: ``r^B * L(target) + (x0, 0, z0)``.
 ``L`` is the root length scale, chosen by the config's ``model.root_norm``: ``"hip"`` (the rest hip height,
 leg length: a project departure from the paper, issue 11) or ``"height"`` (the body height H of Eq. 11-12, as
 in the paper and in every model before issue 11). model.json records it as ``rootNormalisation``.
+
+Self reference (``model.self_reference``, issue 19): the reference target of a source is the source's own
+canonical offsets scaled to the target's size, ``offsets_source * L(target) / L(source)``
+(``reference_offsets``, with the same L as r); ``with_target`` puts it in place of the s block.
 """
 
 from __future__ import annotations
@@ -47,6 +51,8 @@ __all__ = [
     "denormalise",
     "edge_pad",
     "split_outputs",
+    "reference_offsets",
+    "with_target",
     "decode_outputs",
     "compute_normalisation",
     "STD_FLOOR_FRACTION",
@@ -131,6 +137,26 @@ def build_features(
     tgt = offsets_target.clone()
     tgt[..., 0, :] = 0.0
     return features_from_positions(positions, rotations, root, root_scale(offsets_source, root_norm), tgt, origin)
+
+
+def reference_offsets(offsets_source: torch.Tensor, offsets_target: torch.Tensor, root_norm: str = "height") -> torch.Tensor:
+    """The self-reference target: the source's offsets at the target's size, ``offsets_source * L(target) /
+    L(source)`` (``root_scale`` with ``root_norm``, the L of the r features), root row zero (as in s).
+    offsets ``(B, J, 3)`` cm -> ``(B, J, 3)`` cm. For a target that is the source scaled uniformly this is
+    the target (to float rounding)."""
+    k = root_scale(offsets_target, root_norm) / root_scale(offsets_source, root_norm)
+    ref = offsets_source * k[..., None, None]
+    ref[..., 0, :] = 0.0
+    return ref
+
+
+def with_target(x: torch.Tensor, offsets: torch.Tensor) -> torch.Tensor:
+    """Un-normalised features ``(B, T, 223)`` with the s block replaced by ``offsets`` ``(B, J, 3)`` cm (root row
+    zeroed, as ``build_features`` does) -> ``(B, T, 223)``."""
+    s = offsets.clone()
+    s[..., 0, :] = 0.0
+    B, T = x.shape[:2]
+    return torch.cat((x[..., : SLICES["s"].start], s.reshape(B, 1, 3 * J).expand(B, T, 3 * J)), dim=-1)
 
 
 def normalise(x: torch.Tensor, mean: torch.Tensor, std: torch.Tensor, clip: torch.Tensor | None = None) -> torch.Tensor:

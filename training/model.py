@@ -10,7 +10,12 @@ frames <= t).
 Generator: dilations (3, 9, 27) -> receptive field 81 (40 frames each side). Input ``(N, T + 80, 223)`` (NTC,
 normalised, edge-padded) -> ``(N, T, 91)`` (raw q^B then r^B). Optional ``input_skip`` (a project addition,
 off in the paper config): the source's q and r (de-normalised from the centre input frames) are added to the
-output, so the network learns a correction of the copy retarget.
+output, so the network learns a correction of the copy retarget. Optional ``self_reference`` (a project addition,
+issue 19; needs ``input_skip``): ``forward(x, x_ref)`` gives ``copy + D(x) - D(x_ref)`` with ``D`` the network's
+correction and ``x_ref`` = x with its s block replaced by the reference target (the source's proportions at the
+target's size, ``features.reference_offsets``), in one pass of batch 2N; where the target has the source's
+proportions x_ref = x and the output is the copy, whatever the weights. Dropout masks are shared by the two halves
+(``PairedDropout``) so that this holds in training too; BatchNorm sees the 2N batch.
 
 Discriminator: dilations (2, 4, 8) -> receptive field 31 (ablation A4: (3, 9, 27) -> 81), input
 ``(N, T + rf - 1, F)`` (NTC) -> per-frame LSGAN scores ``(N, T)``.
@@ -54,6 +59,21 @@ def receptive_field(dilations, kernel_size: int = 3) -> int:
     return 1 + (kernel_size - 1) * (1 + sum(dilations))
 
 
+class PairedDropout(nn.Dropout):
+    """Dropout that, while ``paired`` is set, draws one mask for the first half of the batch and uses it for the
+    second half too (the self-referenced pass: ``D(x) - D(x_ref)`` must vanish when ``x_ref = x``, in training
+    as well). No state: checkpoints of nn.Dropout load unchanged."""
+
+    paired: bool = False
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not (self.paired and self.training and self.p > 0):
+            return super().forward(x)
+        n = x.shape[0] // 2
+        keep = torch.empty_like(x[:n]).bernoulli_(1.0 - self.p) / (1.0 - self.p)
+        return x * torch.cat((keep, keep), dim=0)
+
+
 class ConvUnit(nn.Module):
     """Conv1d (valid) -> BatchNorm1d -> LeakyReLU -> Dropout. Input/output ``(N, C, T)``."""
 
@@ -62,7 +82,7 @@ class ConvUnit(nn.Module):
         self.conv = nn.Conv1d(cin, cout, kernel_size, dilation=dilation, bias=False)
         self.bn: nn.Module = nn.BatchNorm1d(cout, momentum=0.1)
         self.act = nn.LeakyReLU(slope)
-        self.drop = nn.Dropout(dropout)
+        self.drop = PairedDropout(dropout)
 
     @property
     def shrink(self) -> int:
@@ -152,10 +172,14 @@ class Generator(TemporalConvNet):
         input_skip: bool = False,
         in_channels: int = NUM_INPUT,
         out_channels: int = NUM_OUTPUT,
+        self_reference: bool = False,
     ):
         super().__init__(in_channels, out_channels, width, GENERATOR_DILATIONS, 3, dropout, slope, causal)
         assert self.receptive_field() == 81, self.receptive_field()
         self.input_skip = bool(input_skip)
+        if self_reference and not self.input_skip:
+            raise ValueError("model.self_reference needs model.input_skip: the output is the copy plus a correction")
+        self.self_reference = bool(self_reference)
         # input normalisation, kept with the weights (used by input_skip; the exporter reads it for model.json)
         self.register_buffer("in_mean", torch.zeros(in_channels))
         self.register_buffer("in_std", torch.ones(in_channels))
@@ -170,17 +194,42 @@ class Generator(TemporalConvNet):
         self.in_mean.copy_(torch.as_tensor(mean, dtype=torch.float32))
         self.in_std.copy_(torch.as_tensor(std, dtype=torch.float32))
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def copy_output(self, x: torch.Tensor) -> torch.Tensor:
+        """The copy retarget's raw output ``(N, T, 91)`` (the source's q and r, de-normalised from the centre
+        input frames; causal: the last) of a normalised input ``(N, T + pad_left + pad_right, 223)``."""
+        xc = x[:, self.pad_left : -self.pad_right, :] if self.pad_right > 0 else x[:, self.pad_left :, :]
+        q = xc[..., SLICES["q"]] * self.in_std[SLICES["q"]] + self.in_mean[SLICES["q"]]
+        r = xc[..., SLICES["r"]] * self.in_std[SLICES["r"]] + self.in_mean[SLICES["r"]]
+        return torch.cat((q, r), dim=-1)
+
+    def _pair_dropout(self, on: bool) -> None:
+        for m in self.modules():
+            if isinstance(m, PairedDropout):
+                m.paired = on
+
+    def forward(self, x: torch.Tensor, x_ref: torch.Tensor | None = None) -> torch.Tensor:
         """``(N, T + pad_left + pad_right, 223)`` normalised -> ``(N, T, 91)`` raw q^B (unnormalised quaternions)
-        and r^B (in L(target))."""
-        y = self.forward_nct(x.transpose(1, 2)).transpose(1, 2)
-        if self.input_skip:
-            # the centre (causal: last) frames, with constant slice bounds
-            xc = x[:, self.pad_left : -self.pad_right, :] if self.pad_right > 0 else x[:, self.pad_left :, :]
-            q = xc[..., SLICES["q"]] * self.in_std[SLICES["q"]] + self.in_mean[SLICES["q"]]
-            r = xc[..., SLICES["r"]] * self.in_std[SLICES["r"]] + self.in_mean[SLICES["r"]]
-            y = y + torch.cat((q, r), dim=-1)
-        return y
+        and r^B (in L(target)).
+
+        With ``x_ref`` (the same shape; x with the reference target's s block, normalised alike) the output is
+        self-referenced: ``copy(x) + D(x) - D(x_ref)``, the two corrections from one pass of batch 2N. A model
+        built with ``self_reference`` must be given ``x_ref``; one without it refuses it."""
+        if x_ref is None:
+            if self.self_reference:
+                raise ValueError("this generator is self-referenced (model.self_reference): call it with x_ref")
+            y = self.forward_nct(x.transpose(1, 2)).transpose(1, 2)
+            return y + self.copy_output(x) if self.input_skip else y
+        if not self.self_reference:
+            raise ValueError("x_ref given to a generator without model.self_reference")
+        if x_ref.shape != x.shape:
+            raise ValueError(f"x_ref shape {tuple(x_ref.shape)} != x shape {tuple(x.shape)}")
+        n = x.shape[0]
+        self._pair_dropout(True)
+        try:
+            d = self.forward_nct(torch.cat((x, x_ref), dim=0).transpose(1, 2)).transpose(1, 2)
+        finally:
+            self._pair_dropout(False)
+        return self.copy_output(x) + (d[:n] - d[n:])
 
 
 class Discriminator(TemporalConvNet):
@@ -220,7 +269,8 @@ class Discriminator(TemporalConvNet):
 
 
 def build_generator(config: dict) -> Generator:
-    """The generator of a config's ``model`` section (width, dropout, leaky_slope, causal, input_skip)."""
+    """The generator of a config's ``model`` section (width, dropout, leaky_slope, causal, input_skip,
+    self_reference)."""
     m = config.get("model", {})
     return Generator(
         width=int(m.get("width", 1024)),
@@ -228,6 +278,7 @@ def build_generator(config: dict) -> Generator:
         slope=float(m.get("leaky_slope", 0.2)),
         causal=bool(m.get("causal", False)),
         input_skip=bool(m.get("input_skip", False)),
+        self_reference=bool(m.get("self_reference", False)),
     )
 
 

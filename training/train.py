@@ -39,7 +39,16 @@ import torch
 
 from .data import DEFAULT_DATA_CONFIG, MotionDataset
 from .contract import PARENTS
-from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, split_outputs
+from .features import (
+    build_features,
+    clip_limits,
+    edge_pad,
+    features_from_positions,
+    normalise,
+    reference_offsets,
+    split_outputs,
+    with_target,
+)
 from .geometry.fk import forward_kinematics
 from .geometry.height import height, root_scale
 from .geometry.quaternion import qnormalize
@@ -79,6 +88,7 @@ DEFAULT_CONFIG: dict = {
         "leaky_slope": 0.2,
         "causal": False,
         "input_skip": False,
+        "self_reference": False,
         "disc_width": 256,
         "disc_receptive_field": 31,
         "disc_dropout": 0.1,
@@ -247,11 +257,24 @@ class Trainer:
         self.G.set_normalisation(mean.to(self.device), std.to(self.device))
 
     # ------------------------------------------------------------------------------------------------ losses
-    def _net(self, net, x):
+    def _net(self, net, x, *more):
         if self.autocast:
             with torch.autocast(device_type=self.device.type, dtype=torch.bfloat16):
-                return net(x).float()
-        return net(x)
+                return net(x, *more).float()
+        return net(x, *more)
+
+    def _gen(self, generator, x, off_src, off_tgt, pad: bool = False):
+        """The generator on un-normalised features ``x`` ``(B, T, 223)`` of a source with offsets ``off_src``
+        for a target ``off_tgt`` (both ``(B, J, 3)``), edge-padded first when ``pad``; self-referenced
+        (``model.self_reference``) with the reference target ``reference_offsets(off_src, off_tgt)``."""
+        mean, std = self.G.in_mean, self.G.in_std
+        clip = torch.as_tensor(clip_limits(), dtype=std.dtype, device=std.device)
+        pl, pr = (self.G.pad_left, self.G.pad_right) if pad else (0, 0)
+        xn = normalise(edge_pad(x, pl, pr), mean, std, clip)
+        if not self.G.self_reference:
+            return self._net(generator, xn)
+        x_ref = with_target(x, reference_offsets(off_src, off_tgt, self.root_norm))
+        return self._net(generator, xn, normalise(edge_pad(x_ref, pl, pr), mean, std, clip))
 
     def forward_losses(self, batch: dict, generator, discriminator) -> dict:
         """Both generator passes and every loss term. Returns a dict with ``total``, each term (scalars), and
@@ -266,8 +289,7 @@ class Trainer:
         same = batch["same"].to(dev)
         pl, pr = self.G.pad_left, self.G.pad_right
         W = rot.shape[1] - pl - pr
-        mean, std = self.G.in_mean, self.G.in_std
-        clip = torch.as_tensor(clip_limits(), dtype=std.dtype, device=std.device)
+        std = self.G.in_std
         lc = self.cfg["loss"]
         beta = float(lc.get("smooth_l1_beta", 1.0))
 
@@ -282,7 +304,7 @@ class Trainer:
 
         # A -> B
         x_a = build_features(rot, root, off_a, off_b, origin, rn)
-        y_b = self._net(generator, normalise(x_a, mean, std, clip))
+        y_b = self._gen(generator, x_a, off_a, off_b)
         qb_raw, r_b = split_outputs(y_b)
         q_b = qnormalize(qb_raw)
         root_b = r_b * l_b[:, None, None] + origin[:, None]
@@ -292,7 +314,7 @@ class Trainer:
         s_a = off_a.clone()
         s_a[:, 0] = 0.0
         x_b = features_from_positions(pos_b, q_b, root_b, l_b, s_a, origin)
-        y_c = self._net(generator, normalise(edge_pad(x_b, pl, pr), mean, std, clip))
+        y_c = self._gen(generator, x_b, off_b, off_a, pad=True)
         qc_raw, r_c = split_outputs(y_c)
         q_c = qnormalize(qc_raw)
         root_c = r_c * l_a[:, None, None] + origin[:, None]
