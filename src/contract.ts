@@ -87,3 +87,37 @@ export const CAPSULE_NEIGHBOUR_HOPS: number = SC.neighbourHops;
 export const HAND_CAPSULES: readonly string[] = SC.hands;
 /** A source hand is in contact when its capsule's surface is within this many heights H of the other's. */
 export const HAND_CONTACT: number = SC.handContact;
+
+/**
+ * The left/right map of the canonical skeleton (canonical.json `mirror.pairs`): `MIRROR_JOINTS[j]` is the joint
+ * j becomes in a motion mirrored across the body's sagittal plane (x -> -x); midline joints map to themselves.
+ * Checked here as training/contract.py checks it: a joint in at most one pair, the map keeps the parents, and
+ * paired bone directions are mirror images.
+ */
+export const MIRROR_JOINTS: Int32Array = (() => {
+  const where = 'contract/canonical.json mirror.pairs';
+  const m = Int32Array.from(CANONICAL_JOINTS, (_, j) => j);
+  const seen = new Set<string>();
+  canonical.mirror.pairs.forEach((pair: string[], k: number) => {
+    if (pair.length !== 2) throw new Error(`${where}[${k}]: expected two joint names, got ${JSON.stringify(pair)}`);
+    for (const n of pair) {
+      if (!CANONICAL_JOINTS.includes(n)) throw new Error(`${where}[${k}]: unknown joint '${n}'`);
+      if (seen.has(n)) throw new Error(`${where}[${k}]: joint '${n}' is in two pairs`);
+      seen.add(n);
+    }
+    const a = CANONICAL_JOINTS.indexOf(pair[0]), b = CANONICAL_JOINTS.indexOf(pair[1]);
+    m[a] = b;
+    m[b] = a;
+  });
+  for (let j = 0; j < JOINT_COUNT; j++) {
+    const p = CANONICAL_PARENTS[j], pm = CANONICAL_PARENTS[m[j]];
+    if ((p < 0) !== (pm < 0) || (p >= 0 && m[p] !== pm)) {
+      throw new Error(`${where}: ${CANONICAL_JOINTS[j]} -> ${CANONICAL_JOINTS[m[j]]} does not preserve the parents`);
+    }
+    const d = BONE_DIRECTIONS[j], e = BONE_DIRECTIONS[m[j]];
+    if (d && e && Math.max(Math.abs(d[0] + e[0]), Math.abs(d[1] - e[1]), Math.abs(d[2] - e[2])) > 1e-6) {
+      throw new Error(`${where}: ${CANONICAL_JOINTS[j]} -> ${CANONICAL_JOINTS[m[j]]}: bone directions are not mirror images`);
+    }
+  }
+  return m;
+})();

@@ -28,6 +28,7 @@ export { CANONICAL_CHILDREN, jointIndex } from './skeleton/canonical.js';
 export { mapJoints, normaliseJointName, MappingError, type MappingOverride, type JointMapping } from './skeleton/mapping.js';
 export { buildCanonicalRig, canonicalise, motionToCanonical, canonicalToMotion, VIRTUAL_LEAF_LENGTH } from './skeleton/canonicalise.js';
 export { height, hipHeight } from './skeleton/height.js';
+export { mirrorMotion, mirrorSkeleton } from './skeleton/mirror.js';
 export { scaleRig, type Proportions } from './skeleton/proportions.js';
 export { TARGET_PRESETS, presetRig, type TargetPreset } from './skeleton/presets.js';
 export { importBvh, importParsedBvh, readBvhMotion, rigFromBvh, exportBvh, NonFiniteError, type ImportedClip, type ImportOptions, type UnitsChoice } from './io.js';

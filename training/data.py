@@ -4,6 +4,9 @@ Prepared files (docs/ARCHITECTURE.md): ``<dir>/<clip>.npz`` with ``rotations (F,
 (F, 3)`` cm, ``offsets (22, 3)`` cm (root row 0), ``fps``, ``source`` (file name). Clips whose fps differs from
 the config's are resampled on load (slerp rotations, linear root).
 
+``data.subfolders`` (optional, default none): folders under the data folder whose ``*.npz`` are loaded too
+(``load_data_clips``; ``python -m training prepare`` writes every ASF/AMC clip to ``asfamc/``, so that its names
+never meet a BVH clip's, e.g. CMU 01_01 in both formats, and the configs without it train on what they did).
 ``data.include`` (optional): glob patterns (``fnmatch``, e.g. ``"131_*.bvh"``) of the source names to train and
 validate on; clips that match none are not used (the CMU-only model uses it). Each clip carries the source's
 foot contacts ``(F, 4)`` (``metrics.foot_contacts``, the evaluation's definition) and its floor (cm, the
@@ -61,6 +64,7 @@ __all__ = [
     "Clip",
     "Segment",
     "load_clips",
+    "load_data_clips",
     "split_clips",
     "proportion_change",
     "MotionDataset",
@@ -179,6 +183,23 @@ def load_clips(data_dir: str, fps: float | None = 30.0) -> list[Clip]:
         rot = standardize_quaternion_np(qnormalize_np(rot)).astype(np.float32)
         off[0] = 0.0
         clips.append(Clip(os.path.basename(p)[:-4], source, rot, root.astype(np.float32), off, clip_fps))
+    return clips
+
+
+def load_data_clips(data_dir: str, data_config: dict | None, fps: float | None = 30.0) -> list[Clip]:
+    """The clips a data config trains and validates on before ``include`` and the split: ``load_clips(data_dir)``
+    and, for each name in ``data.subfolders``, ``load_clips(data_dir / name)`` with the clip names prefixed
+    ``name/``. Raises FileNotFoundError naming a subfolder that does not exist or holds no clips."""
+    clips = load_clips(data_dir, fps)
+    for sub in (data_config or {}).get("subfolders") or []:
+        d = os.path.join(data_dir, str(sub))
+        extra = load_clips(d, fps) if os.path.isdir(d) else []
+        if not extra:
+            raise FileNotFoundError(f"data.subfolders: {d} has no prepared clips (*.npz); `python -m training prepare` "
+                                    "writes the ASF/AMC clips of the mirror (../shared/data/cmu-asfamc) to asfamc/")
+        for c in extra:
+            c.name = f"{sub}/{c.name}"
+        clips += extra
     return clips
 
 
@@ -301,7 +322,7 @@ class MotionDataset:
         if clips is None:
             if data_dir is None:
                 raise ValueError("data_dir or clips required")
-            clips = load_clips(data_dir, fps)
+            clips = load_data_clips(data_dir, self.cfg, fps)
         if not clips:
             raise FileNotFoundError(f"no prepared clips (*.npz) in {data_dir}")
         include = self.cfg.get("include")

@@ -206,11 +206,11 @@ def build_evaluation_set(data_dir: Path, config: dict, fps: float, seen_frames: 
                          proportion_targets: int = 2, max_frames: int | None = None, seed: int = 1234):
     """-> (sources, targets): sources ``[{name, motion, rotations, root, offsets}]``, targets
     ``[{name, skeleton, offsets}]`` with ``motion``/``skeleton`` in {"seen", "unseen"}."""
-    from .data import _distinct, _merged, load_clips, proportion_change, split_clips
+    from .data import _distinct, _merged, load_clips, load_data_clips, proportion_change, split_clips
 
     dcfg = _merged(config.get("data") or {})  # the training code's merge of the data config over its defaults
     prop = dcfg["proportion"]
-    clips = load_clips(str(data_dir), fps)
+    clips = load_data_clips(str(data_dir), dcfg, fps)
     if not clips:
         raise FileNotFoundError(f"no prepared clips (*.npz) in {data_dir} (run `python -m training prepare`)")
     splits = split_clips(clips, dcfg["split"])

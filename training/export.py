@@ -189,10 +189,13 @@ def training_data(config: dict, prepared: Path, sources_path: Path, data_dir: Pa
             sources[e["file"].lower()] = e
     names: list[str] = []
     idx = Path(prepared) / "index.json"
+    # a clip prepared into a subfolder (asfamc/: the ASF/AMC clips) is trained on only by a config naming it
+    subfolders = set((config.get("data") or {}).get("subfolders") or [])
     if idx.is_file():
         doc = json.loads(idx.read_text())
         for e in doc.get("files", {}).values():
-            if e.get("status") == "ok" and e.get("use", "train") == "train":
+            sub = str(e.get("file", "")).rpartition("/")[0]
+            if e.get("status") == "ok" and e.get("use", "train") == "train" and (not sub or sub in subfolders):
                 names.append(e["source"])
     if not names:
         names = [e["file"] for e in sources.values() if e.get("use", "train") == "train"]

@@ -52,6 +52,11 @@ BANDAI_LICENCE = (
     "'Motion Capture Dataset for Practical Use of AI-based Motion Editing and Stylization'); models trained on it "
     "are for non-commercial use"
 )
+CMU_ASFAMC_LICENCE = (
+    "free for research and commercial use (CMU Graphics Lab Motion Capture Database, subjects 01-03 in CMU's own "
+    "ASF/AMC format; acknowledgement requested: 'The data used in this project was obtained from mocap.cs.cmu.edu. "
+    "The database was created with funding from NSF EIA-0196217.')"
+)
 CMU131_LICENCE = (
     "free for research and commercial use (CMU Graphics Lab Motion Capture Database, subject 131, the "
     "3ds-Max-friendly cgspeed conversion as shipped in yuki-koyama/bvh11 resources/; acknowledgement requested: "
@@ -75,6 +80,12 @@ MIRROR_SOURCES = [
         "commit": "74ead3ba1ae4696404e6086233779f60de8bf9ef",
         "path": "dataset/Bandai-Namco-Research-Motiondataset-2/data/",
         "dataset": "Bandai Namco Research Motion Dataset 2 (locomotion)", "licence": BANDAI_LICENCE,
+    },
+    {
+        "prefix": "cmu-asfamc/", "repo": "cyun9601/CMU-MOCAP-Data", "commit": "2bedcd3b002488f7053d2b8c42690beddbf6620a",
+        "path": "data/CMU/asfamc/subjects/",
+        "dataset": "CMU Graphics Lab Motion Capture Database, subjects 01-03 (CMU's ASF/AMC files)",
+        "licence": CMU_ASFAMC_LICENCE,
     },
     {
         "prefix": "cmu/", "repo": "yuki-koyama/bvh11", "commit": "c9072174fe89e0bf9776a092179b464ea39975e5",
@@ -221,13 +232,15 @@ def mirror_files(manifest: Path = MIRROR_MANIFEST) -> list[dict]:
     for f in doc.get("files", []):
         rel = str(f.get("path", ""))
         src = next((m for m in MIRROR_SOURCES if rel.startswith(m["prefix"])), None)
-        if src is None or not rel.lower().endswith(".bvh"):
-            continue  # LICENSE and README files are listed for completeness; only BVH files are fetched
+        if src is None or not rel.lower().endswith((".bvh", ".amc", ".asf")):
+            continue  # LICENSE and README files are listed for completeness; only motion and skeleton files are fetched
         name = rel[len(src["prefix"]):]
         upstream = src["path"] + name
         out.append({
             "file": Path(rel).name, "rel": rel, "sha256": str(f["sha256"]), "dataset": src["dataset"],
-            "licence": src["licence"], "origin": "mirror", "member": upstream, "use": "train",
+            "licence": src["licence"], "origin": "mirror", "member": upstream,
+            # an ASF skeleton is read with the AMC clips of its folder, not prepared on its own (training/prepare.py)
+            "use": "skeleton" if rel.lower().endswith(".asf") else "train",
             "source": f"GitHub {src['repo']} at commit {src['commit']}, {upstream}",
             "url": f"https://raw.githubusercontent.com/{src['repo']}/{src['commit']}/{upstream}",
         })

@@ -22,7 +22,11 @@ ASF/AMC sources (e.g. the CMU database's own files): FILES may be AMC clips with
 one .asf in each clip's folder) or folders (`prepare /work/shared/data/cmu-asfamc`: every subject folder's
 .amc clips with its .asf). The canonical command reads the pair (`canonical CLIP.amc --asf SKEL.asf`), and the
 boundary check reads it again with training/asf.py (rotation matrices, written apart from src/asf/); same
-tolerance as for BVH. AMC files store no frame rate: 120 fps (CMU's) is assumed.
+tolerance as for BVH. AMC files store no frame rate: 120 fps (CMU's) is assumed. Every AMC clip is written to
+`<out>/asfamc/<stem>.npz` (index.json key `asfamc/<stem>`): CMU's own clips share their names with the BVH
+conversions (01_01.amc and 01_01.bvh are the same take on two rigs), and a config trains on them only with
+`data.subfolders: ["asfamc"]` (training/data.py). Without FILES, the AMC clips of SOURCES.json (the mirror's
+`cmu-asfamc/`, training/fetch.py) are prepared with the one .asf in each clip's folder.
 
 Without FILES the files come from `<data>/SOURCES.json` (written by `fetch`): the training files go to
 `<out>/`, the unseen evaluation clips (use `eval-unseen`, e.g. Boxing_Toes.bvh) to `<out>/eval/` so a loader
@@ -366,13 +370,26 @@ def prepare_file(bvh_path: Path, out_dir: Path, fps: float = 30.0, units: str | 
 # the command
 
 
+#: The subfolder of the output that holds every ASF/AMC clip (training/data.py ``data.subfolders``).
+ASFAMC_SUBFOLDER = "asfamc"
+
+
 def default_files(data_dir: Path) -> list[tuple[Path, str]]:
-    """(path, use) for the files of a data folder (SOURCES.json when present)."""
+    """(path, use) for the files of a data folder (SOURCES.json when present; its ASF skeletons, use
+    ``skeleton``, are not files to prepare: each AMC clip takes the one .asf in its folder)."""
     src = data_dir / "SOURCES.json"
     if src.is_file():
         doc = json.loads(src.read_text())
-        return [(Path(e["path"]) if e.get("path") else data_dir / e["file"], e.get("use", "train")) for e in doc.get("files", [])]
+        return [(Path(e["path"]) if e.get("path") else data_dir / e["file"], e.get("use", "train")) for e in doc.get("files", [])
+                if e.get("use") != "skeleton"]
     return [(p, "train") for p in sorted(data_dir.glob("*.bvh"))]
+
+
+def output_subfolder(path: Path, use: str) -> str:
+    """Where under the output a prepared file goes: ``eval`` (evaluation clips), ``asfamc`` (AMC clips), else ``""``."""
+    if use != "train":
+        return "eval"
+    return ASFAMC_SUBFOLDER if Path(path).suffix.lower() == ".amc" else ""
 
 
 def asf_amc_jobs(paths: list[Path], asf: Path | None = None) -> list[tuple[Path, str, Path | None]]:
@@ -443,7 +460,17 @@ def main_prepare(argv: list[str] | None = None) -> int:
         if not args.data.is_dir():
             print(f"prepare: data folder {args.data} does not exist (run `python -m training fetch` first)", file=sys.stderr)
             return 1
-        jobs = [(p, use, None) for p, use in default_files(args.data)]
+        try:
+            jobs = [(p, use, _only_asf_in(p.parent) if p.suffix.lower() == ".amc" else None)
+                    for p, use in default_files(args.data)]
+        except OSError as e:
+            print(f"prepare: {e}", file=sys.stderr)
+            return 1
+        no_skel = [p for p, _, skel in jobs if p.suffix.lower() == ".amc" and skel is None]
+        if no_skel:
+            print(f"prepare: {no_skel[0]}: its folder has no single .asf skeleton (SOURCES.json: run `python -m training "
+                  "fetch` with the mirror again)", file=sys.stderr)
+            return 1
     if not jobs:
         print("prepare: no BVH files", file=sys.stderr)
         return 1
@@ -475,13 +502,14 @@ def main_prepare(argv: list[str] | None = None) -> int:
               f"({time.time() - t_all:.1f} s); checking on {workers} process(es) ...", flush=True)
         tasks = []
         for k, (path, use, skel) in enumerate(jobs, start=1):
-            out_dir = args.out / "eval" if use != "train" else args.out
+            sub = output_subfolder(path, use)
+            out_dir = args.out / sub if sub else args.out
             tasks.append((k, path, out_dir, args.fps, args.units, args.tolerance, skel, pre.get(path)))
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork")) as pool:
             for k, entry, reason in pool.map(_prepare_job, tasks):
                 path, use, _ = jobs[k - 1]
-                stem = path.stem
-                sub = "" if use == "train" else "eval"
+                sub = output_subfolder(path, use)
+                stem = f"{sub}/{path.stem}" if sub == ASFAMC_SUBFOLDER else path.stem
                 out_dir = args.out / sub if sub else args.out
                 prefix = f"[{k}/{n}] {path.name}"
                 if entry is not None:
@@ -501,7 +529,7 @@ def main_prepare(argv: list[str] | None = None) -> int:
                     )
                 else:
                     index["files"][stem] = {"source": path.name, "status": "failed", "use": use, "error": reason}
-                    stale = out_dir / f"{stem}.npz"
+                    stale = out_dir / f"{path.stem}.npz"
                     if stale.exists():
                         stale.unlink()
                     print(f"{prefix}: FAILED: {reason}", file=sys.stderr, flush=True)
