@@ -6,8 +6,9 @@ package `assimp-testmodels` (folder `usr/share/assimp/models/BVH/`), both throug
 the data folder with the right hash is not fetched again. `SOURCES.json` in the data folder records where each
 file came from and its licence (read by `export` for model.json and the model card).
 
-The mirror sources (issue 11): the Bandai Namco Research Motion Dataset 1 and 2 (CC BY-NC 4.0) and CMU subject
-131 (CMU terms), which no package registry carries. `training/mirror_manifest.json` lists every file (path
+The mirror sources (issue 11): the Bandai Namco Research Motion Dataset 1 and 2 (CC BY-NC 4.0), CMU subject
+131 (CMU terms) and CMU subjects 01-03 in CMU's own ASF/AMC format (issue 19; the .asf skeletons are recorded
+with use "skeleton": training/prepare.py reads each with its folder's .amc clips), which no package registry carries. `training/mirror_manifest.json` lists every file (path
 relative to the mirror folder and sha256); `MIRROR_SOURCES` gives each folder's public GitHub repository, commit
 and path. With `--mirror DIR` (default `../shared/data` where it exists) each file is checked in DIR and
 recorded in SOURCES.json with its absolute path: nothing is copied. A file missing from the mirror is

@@ -158,10 +158,25 @@ def test_prepare_a_written_pair(tmp_path):
     assert e["mapping"]["LeftHand"] == "lwrist" and e["skeleton"] == str(asf)
     with np.load(tmp_path / "out" / "walk.npz") as z:
         assert z["rotations"].shape == (3, 22, 4)
-    # the command on the folder, through its index
+    # the command on the folder, through its index: AMC clips go to asfamc/ (CMU's names are also its BVH names)
     assert main_prepare([str(tmp_path / "subject"), "--out", str(tmp_path / "out2")]) == 0
     index = json.loads((tmp_path / "out2" / "index.json").read_text())
-    assert index["files"]["walk"]["status"] == "ok"
+    assert index["files"]["asfamc/walk"]["status"] == "ok" and index["files"]["asfamc/walk"]["file"] == "asfamc/walk.npz"
+    assert (tmp_path / "out2" / "asfamc" / "walk.npz").is_file() and not (tmp_path / "out2" / "walk.npz").exists()
+
+
+@needs_node
+def test_prepare_without_files_takes_the_amc_clips_of_sources_json(tmp_path):
+    """`prepare` with no FILES reads SOURCES.json (fetch's, with the mirror's cmu-asfamc entries): an AMC clip
+    is prepared with the one .asf of its folder; the .asf entry itself (use "skeleton") is not a job."""
+    asf, amc = humanoid_pair(tmp_path / "mirror" / "cmu-asfamc" / "01")
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "SOURCES.json").write_text(json.dumps({"files": [
+        {"file": asf.name, "path": str(asf), "use": "skeleton"}, {"file": amc.name, "path": str(amc), "use": "train"}]}))
+    assert main_prepare(["--data", str(data), "--out", str(tmp_path / "out")]) == 0
+    index = json.loads((tmp_path / "out" / "index.json").read_text())
+    assert list(index["files"]) == ["asfamc/walk"] and index["files"]["asfamc/walk"]["skeleton"] == str(asf)
 
 
 def _cmu_dir():

@@ -1,4 +1,4 @@
-"""`fetch --mirror`: the Bandai Namco / CMU 131 sources are checked in place (never copied), downloaded from
+"""`fetch --mirror`: the Bandai Namco / CMU 131 / CMU ASF/AMC sources are checked in place (never copied), downloaded from
 their public source when missing, and a wrong sha256 names the file."""
 
 from __future__ import annotations
@@ -23,7 +23,12 @@ def _entry(rel: str, data: bytes, url: str) -> dict:
 
 def test_manifest_knows_every_mirror_folder():
     entries = Fe.mirror_files()
-    assert len(entries) == 174 + 336 + 3
+    assert len(entries) == 174 + 336 + 3 + 28 + 3  # Bandai 1 and 2, CMU 131, CMU 01-03 ASF/AMC (28 clips, 3 skeletons)
+    assert sum(e["use"] == "skeleton" for e in entries) == 3 and all(
+        (e["use"] == "skeleton") == e["file"].endswith(".asf") for e in entries)
+    amc = next(x for x in entries if x["rel"] == "cmu-asfamc/02/02_05.amc")
+    assert amc["url"] == ("https://raw.githubusercontent.com/cyun9601/CMU-MOCAP-Data/"
+                          "2bedcd3b002488f7053d2b8c42690beddbf6620a/data/CMU/asfamc/subjects/02/02_05.amc")
     assert {e["dataset"] for e in entries} == {m["dataset"] for m in Fe.MIRROR_SOURCES}
     e = next(x for x in entries if x["file"] == "131_01.bvh")
     assert e["url"] == ("https://raw.githubusercontent.com/yuki-koyama/bvh11/"
