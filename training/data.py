@@ -215,7 +215,9 @@ def _matches(clip: Clip, names) -> bool:
     keys = {_key(n) for n in names}
     src = _key(clip.source)
     for k in keys:
-        if _is_glob(k) and (fnmatch.fnmatchcase(src, k) or fnmatch.fnmatchcase(_key(clip.name), os.path.splitext(k)[0])):
+        # a glob with an extension ("*.amc") names source files only: its stem ("*") would match every clip name
+        if _is_glob(k) and (fnmatch.fnmatchcase(src, k) or (
+                not os.path.splitext(k)[1] and fnmatch.fnmatchcase(_key(clip.name), k))):
             return True
     keys = {k for k in keys if not _is_glob(k)}
     keys_stem = {os.path.splitext(k)[0] for k in keys}

@@ -193,3 +193,24 @@ def test_disc_every_skips_discriminator_updates(synthetic_data_dir, tmp_path):
     d1 = [p.detach().clone() for p in tr.D.parameters()]
     tr.train_step(tr.data.sample_batch(4, tr.rng))  # step 1: no update
     assert all(torch.equal(a, b.detach()) for a, b in zip(d1, tr.D.parameters()))
+
+
+def test_subfolders_and_an_extension_glob(synthetic_data_dir, tmp_path):
+    """data.subfolders loads <dir>/<name>/*.npz too (the AMC clips of prepare), and a glob with an extension
+    ("*.amc") names source files only (its stem "*" must not match every clip)."""
+    import shutil
+
+    shutil.copytree(synthetic_data_dir, tmp_path / "d")
+    with np.load(tmp_path / "d" / "01_01.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    (tmp_path / "d" / "asfamc").mkdir()
+    np.savez(tmp_path / "d" / "asfamc" / "01_01.npz", **{**arrays, "source": np.array("01_01.amc")})
+    plain = MotionDataset(str(tmp_path / "d"), {}, 40, 40)
+    assert "01_01.amc" not in [c.source for c in plain.clips]  # not without data.subfolders
+    ds = MotionDataset(str(tmp_path / "d"), {"subfolders": ["asfamc"], "include": ["*.amc", "test.bvh"]}, 40, 40)
+    assert sorted((c.name, c.source) for c in ds.clips) == [("asfamc/01_01", "01_01.amc"), ("test", "test.bvh")]
+    held = MotionDataset(str(tmp_path / "d"), {"subfolders": ["asfamc"], "include": ["*.amc", "test.bvh"],
+                                               "split": {"val_whole": ["01_01.bvh"]}}, 40, 40)
+    assert [s.clip.source for s in held.splits["val"]] == ["01_01.amc"]  # the same take, held out by its stem
+    with pytest.raises(FileNotFoundError, match="nosuch"):
+        MotionDataset(str(tmp_path / "d"), {"subfolders": ["nosuch"]}, 40, 40)
