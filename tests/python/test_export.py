@@ -262,3 +262,20 @@ def test_training_data_refuses_a_file_without_sha256(tmp_path):
     (tmp_path / "data" / "b.bvh").write_text("HIERARCHY\n")
     rows = training_data({"data": {}}, prepared, sources, tmp_path / "data")
     assert [r["sha256"] for r in rows] == ["ab" * 32, hashlib.sha256(b"HIERARCHY\n").hexdigest()]
+
+
+def test_training_data_counts_a_subfolder_clip_only_for_a_config_naming_it(tmp_path):
+    """An AMC clip prepared into asfamc/ is a training file of a config with data.subfolders ["asfamc"] only."""
+    from training.export import training_data
+
+    prepared = tmp_path / "prepared"
+    prepared.mkdir()
+    (prepared / "index.json").write_text(json.dumps({"files": {
+        "01_01": {"status": "ok", "source": "01_01.bvh", "file": "01_01.npz"},
+        "asfamc/01_01": {"status": "ok", "source": "01_01.amc", "file": "asfamc/01_01.npz"}}}))
+    sources = tmp_path / "SOURCES.json"
+    sources.write_text(json.dumps({"files": [{"file": "01_01.bvh", "sha256": "ab" * 32, "licence": "CMU"},
+                                             {"file": "01_01.amc", "sha256": "cd" * 32, "licence": "CMU"}]}))
+    assert [r["file"] for r in training_data({"data": {}}, prepared, sources)] == ["01_01.bvh"]
+    rows = training_data({"data": {"subfolders": ["asfamc"]}}, prepared, sources)
+    assert [(r["file"], r["sha256"]) for r in rows] == [("01_01.bvh", "ab" * 32), ("01_01.amc", "cd" * 32)]
