@@ -96,3 +96,19 @@ def test_mirror_prob_zero_samples_what_it_did(synthetic_data_dir):
         assert np.array_equal(a[k].numpy(), b[k].numpy())
     with pytest.raises(ValueError, match="mirror_prob"):
         MotionDataset(None, {"mirror_prob": 1.5}, 10, 10, clips=clips)
+
+
+def test_the_shared_vector_is_this_code():
+    """tests/fixtures/shared_vectors.json ``mirror`` (which tests/mirror.test.ts checks the TypeScript side
+    against) is what training/mirror.py computes today."""
+    import json
+    from pathlib import Path
+
+    v = json.loads((Path(__file__).resolve().parents[1] / "fixtures" / "shared_vectors.json").read_text())
+    m = v["mirror"]
+    rot, root, off = mirror_motion(np.array(v["motion"]["rotations"]), np.array(v["motion"]["root"]), np.array(m["offsets"]))
+    assert m["map"] == list(MIRROR_JOINTS)
+    np.testing.assert_allclose(rot, m["rotations"], atol=1e-12)
+    np.testing.assert_allclose(root, m["root"], atol=1e-12)
+    np.testing.assert_allclose(off, m["mirroredOffsets"], atol=1e-12)
+    np.testing.assert_allclose(forward_kinematics_np(PARENTS, off, rot, root)[0], m["positions"], atol=1e-9)

@@ -124,3 +124,29 @@ def test_gradients_are_finite(pose):
     assert torch.isfinite(pos.grad).all()
     if pose:
         assert pos.grad.abs().sum() > 0
+
+
+def test_the_trainer_weights_and_logs_them(synthetic_data_dir, tmp_path):
+    """train.py's loss section: both terms in the log whatever their weights, in the total only when weighted,
+    and with both weights 0 no graph through them (so switching them off also saves the backward pass)."""
+    from training.train import Trainer, load_config
+
+    def cfg(w):
+        return load_config(None, {
+            "name": "t", "model": {"width": 16, "disc_width": 8}, "data": {"val_items": 4, "mirror_prob": 0.5},
+            "loss": {"weights": {"self_penetration": w, "hand_contact": w}},
+            "train": {"batch_size": 4, "norm_items": 8, "checkpoint_every": 1000, "val_every": 0, "progress": False}})
+
+    batch = None
+    outs = {}
+    for w in (0.0, 10.0):
+        tr = Trainer(cfg(w), synthetic_data_dir, str(tmp_path / f"w{w}"), log_to_file=False)
+        tr.compute_normalisation()
+        batch = batch or tr.data.sample_batch(4, np.random.default_rng(0))
+        outs[w] = tr.forward_losses(batch, tr.G, tr.D)
+        rec = tr.train_step(batch)
+        assert all(math.isfinite(rec[k]) for k in L.SELF_CONTACT_TERMS)
+    off, on = outs[0.0], outs[10.0]
+    assert not off["self_penetration"].requires_grad and on["self_penetration"].requires_grad
+    extra = 10.0 * (on["self_penetration"] + on["hand_contact"])
+    assert float((on["total"] - off["total"]).detach()) == pytest.approx(float(extra.detach()), rel=1e-4, abs=1e-6)
