@@ -6,7 +6,9 @@ BVH files whose whole clip the config's ``data.split`` holds out (``val_whole``:
 are symbolic links to where SOURCES.json records them (the mirror is read in place, never copied). A clip
 only partly held out (``val_tail``) is not linked: part of it was trained on. ``--per-pattern N`` keeps the
 first N files (sorted by name) of each glob pattern, so that the evaluation fits a time budget; the chosen
-files are listed in ``DIR/EVALSET.json``.
+files are listed in ``DIR/EVALSET.json``. An AMC clip is linked into ``DIR/<its folder's name>/`` with the one
+.asf of its folder beside it (the evaluation, like the library, pairs an .amc with the one .asf in its folder,
+and CMU has one per subject).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import sys
 from pathlib import Path
 
 from .fetch import DEFAULT_DATA
+from .prepare import _only_asf_in
 
 __all__ = ["held_out_files", "main_evalset"]
 
@@ -82,7 +85,7 @@ def main_evalset(argv: list[str] | None = None) -> int:
         print(f"evalset: {args.config} holds out no whole file present in {args.data}", file=sys.stderr)
         return 1
     args.out.mkdir(parents=True, exist_ok=True)
-    for p in args.out.iterdir():
+    for p in sorted(args.out.rglob("*")):
         if p.is_symlink():
             p.unlink()
     missing = [str(p) for _, p, _ in files if not p.is_file()]
@@ -90,7 +93,18 @@ def main_evalset(argv: list[str] | None = None) -> int:
         print(f"evalset: missing files: {', '.join(missing)}", file=sys.stderr)
         return 1
     for name, path, _ in files:
-        os.symlink(path.resolve(), args.out / name)
+        if path.suffix.lower() != ".amc":
+            os.symlink(path.resolve(), args.out / name)
+            continue
+        asf = _only_asf_in(path.parent)
+        if asf is None:
+            print(f"evalset: {path}: its folder has no single .asf skeleton", file=sys.stderr)
+            return 1
+        sub = args.out / path.parent.name
+        sub.mkdir(exist_ok=True)
+        os.symlink(path.resolve(), sub / name)
+        if not (sub / asf.name).is_symlink():
+            os.symlink(asf.resolve(), sub / asf.name)
     (args.out / "EVALSET.json").write_text(json.dumps(
         {"config": str(args.config), "perPattern": args.per_pattern, "skip": args.skip, "files": [{"file": n, "path": str(p), "why": w} for n, p, w in files]}, indent=1) + "\n")
     print(f"evalset: {len(files)} held-out files linked in {args.out}")

@@ -85,3 +85,25 @@ def test_evalset_links_only_held_out_files(tmp_path):
     assert sorted(p.name for p in out.iterdir() if p.is_symlink()) == sorted(
         ["01_03.bvh", "131_03.bvh", "dataset-1_dash_a_001.bvh", "Boxing_Toes.bvh"])
     assert all((out / n).resolve() == (data / n).resolve() for n in ["01_03.bvh"])
+
+
+def test_evalset_links_an_amc_clip_with_its_skeleton(tmp_path):
+    """A held-out AMC clip is linked into <out>/<subject>/ beside the one .asf of its folder."""
+    from training.evalset import main_evalset
+
+    data = tmp_path / "data"
+    (tmp_path / "m" / "02").mkdir(parents=True)
+    data.mkdir()
+    files = []
+    for n in ("02.asf", "02_01.amc", "02_02.amc"):
+        (tmp_path / "m" / "02" / n).write_text("x\n")
+        files.append({"file": n, "path": str(tmp_path / "m" / "02" / n), "sha256": "0",
+                      "use": "skeleton" if n.endswith(".asf") else "train"})
+    (data / "SOURCES.json").write_text(json.dumps({"files": files}))
+    cfg_path = tmp_path / "c.json"
+    cfg_path.write_text(json.dumps({"data": {"split": {"val_whole": ["02_02.amc"], "unseen_skeleton": []}}}))
+    out = tmp_path / "set"
+    for _ in range(2):  # a second run replaces the links
+        assert main_evalset(["--config", str(cfg_path), "--data", str(data), "--out", str(out)]) == 0
+    assert sorted(p.name for p in (out / "02").iterdir()) == ["02.asf", "02_02.amc"]
+    assert (out / "02" / "02.asf").resolve() == (tmp_path / "m" / "02" / "02.asf").resolve()
