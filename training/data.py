@@ -4,6 +4,9 @@ Prepared files (docs/ARCHITECTURE.md): ``<dir>/<clip>.npz`` with ``rotations (F,
 (F, 3)`` cm, ``offsets (22, 3)`` cm (root row 0), ``fps``, ``source`` (file name). Clips whose fps differs from
 the config's are resampled on load (slerp rotations, linear root).
 
+``data.subfolders`` (optional, default none): folders under the data folder whose ``*.npz`` are loaded too
+(``load_data_clips``; ``python -m training prepare`` writes every ASF/AMC clip to ``asfamc/``, so that its names
+never meet a BVH clip's, e.g. CMU 01_01 in both formats, and the configs without it train on what they did).
 ``data.include`` (optional): glob patterns (``fnmatch``, e.g. ``"131_*.bvh"``) of the source names to train and
 validate on; clips that match none are not used (the CMU-only model uses it). Each clip carries the source's
 foot contacts ``(F, 4)`` (``metrics.foot_contacts``, the evaluation's definition) and its floor (cm, the
@@ -22,6 +25,10 @@ One item (``sample_batch``) is a window of ``window`` output frames with ``pad_l
 real context around it (edge-padded with the segment's first/last frame where the segment ends), so the
 generator's valid convolutions return exactly ``window`` frames. Augmentation (training):
 - random rotation of the whole segment about +Y through its origin (``random_yaw``);
+- mirror image across the body's sagittal plane with probability ``mirror_prob`` (default 0; training/mirror.py:
+  joints swapped left/right, local rotations reflected, root x negated, the source skeleton mirrored and the
+  foot contact columns swapped), so that the data has no side the network could prefer; a target skeleton of
+  another clip is mirrored with the same probability, independently;
 - random global scale of the source skeleton and its root trajectory, uniform in ``scale_range`` (p scales
   with it; r is in heights and does not change);
 - target B: with probability ``same_prob`` B = A (the same scaled skeleton); otherwise the skeleton of a
@@ -48,6 +55,7 @@ from .geometry.fk import forward_kinematics_np
 from .geometry.height import height_np
 from .geometry.quaternion import qmul_np, qnormalize_np, standardize_quaternion_np
 from .metrics import floor_height, foot_contacts
+from .mirror import mirror_contacts, mirror_motion, mirror_offsets, mirror_points
 from .resample import resample_clip
 
 __all__ = [
@@ -56,6 +64,7 @@ __all__ = [
     "Clip",
     "Segment",
     "load_clips",
+    "load_data_clips",
     "split_clips",
     "proportion_change",
     "MotionDataset",
@@ -82,6 +91,7 @@ DEFAULT_DATA_CONFIG: dict = {
     "same_prob": 0.5,
     "scale_range": [0.5, 1.5],
     "random_yaw": True,
+    "mirror_prob": 0.0,
     "proportion": {"enabled": True, "prob": 0.8, "range": [0.8, 1.25]},
     "val_proportion_range": [0.6, 1.6],
     "split": {
@@ -176,6 +186,23 @@ def load_clips(data_dir: str, fps: float | None = 30.0) -> list[Clip]:
     return clips
 
 
+def load_data_clips(data_dir: str, data_config: dict | None, fps: float | None = 30.0) -> list[Clip]:
+    """The clips a data config trains and validates on before ``include`` and the split: ``load_clips(data_dir)``
+    and, for each name in ``data.subfolders``, ``load_clips(data_dir / name)`` with the clip names prefixed
+    ``name/``. Raises FileNotFoundError naming a subfolder that does not exist or holds no clips."""
+    clips = load_clips(data_dir, fps)
+    for sub in (data_config or {}).get("subfolders") or []:
+        d = os.path.join(data_dir, str(sub))
+        extra = load_clips(d, fps) if os.path.isdir(d) else []
+        if not extra:
+            raise FileNotFoundError(f"data.subfolders: {d} has no prepared clips (*.npz); `python -m training prepare` "
+                                    "writes the ASF/AMC clips of the mirror (../shared/data/cmu-asfamc) to asfamc/")
+        for c in extra:
+            c.name = f"{sub}/{c.name}"
+        clips += extra
+    return clips
+
+
 def _key(name: str) -> str:
     return os.path.basename(str(name)).strip().lower()
 
@@ -188,7 +215,9 @@ def _matches(clip: Clip, names) -> bool:
     keys = {_key(n) for n in names}
     src = _key(clip.source)
     for k in keys:
-        if _is_glob(k) and (fnmatch.fnmatchcase(src, k) or fnmatch.fnmatchcase(_key(clip.name), os.path.splitext(k)[0])):
+        # a glob with an extension ("*.amc") names source files only: its stem ("*") would match every clip name
+        if _is_glob(k) and (fnmatch.fnmatchcase(src, k) or (
+                not os.path.splitext(k)[1] and fnmatch.fnmatchcase(_key(clip.name), k))):
             return True
     keys = {k for k in keys if not _is_glob(k)}
     keys_stem = {os.path.splitext(k)[0] for k in keys}
@@ -285,6 +314,9 @@ class MotionDataset:
     ):
         self.cfg = _merged(data_config)
         self.window = int(self.cfg["window"])
+        self.mirror_prob = float(self.cfg.get("mirror_prob", 0.0) or 0.0)
+        if not 0.0 <= self.mirror_prob <= 1.0:
+            raise ValueError(f"data.mirror_prob must be in [0, 1], got {self.cfg.get('mirror_prob')!r}")
         if pad_left is None or pad_right is None:
             raise TypeError("MotionDataset: pad_left and pad_right are required (the generator's pad_left, pad_right)")
         self.pad_left, self.pad_right = int(pad_left), int(pad_right)
@@ -292,7 +324,7 @@ class MotionDataset:
         if clips is None:
             if data_dir is None:
                 raise ValueError("data_dir or clips required")
-            clips = load_clips(data_dir, fps)
+            clips = load_data_clips(data_dir, self.cfg, fps)
         if not clips:
             raise FileNotFoundError(f"no prepared clips (*.npz) in {data_dir}")
         include = self.cfg.get("include")
@@ -355,6 +387,8 @@ class MotionDataset:
             off = base.copy()
             if prop.get("enabled", True) and rng.uniform() < float(prop.get("prob", 1.0)):
                 off = proportion_change(off, rng, *prop["range"])
+            if self.mirror_prob > 0 and rng.uniform() < self.mirror_prob:
+                off = mirror_offsets(off)
             return off * np.float32(rng.uniform(lo_s, hi_s)), False
         # validation: unseen skeleton if any (half of the time), else out-of-range proportions
         if self.unseen_skeletons and rng.uniform() < 0.5:
@@ -370,6 +404,10 @@ class MotionDataset:
         rot, root, origin, contacts = self._window(seg, rng)
         off_a = seg.clip.offsets.astype(np.float32).copy()
         floor = np.float32(seg.clip.floor)
+        # no draw at mirror_prob 0, so older configs sample exactly the batches they did
+        if train and self.mirror_prob > 0 and rng.uniform() < self.mirror_prob:
+            rot, root, off_a = mirror_motion(rot, root, off_a)
+            origin, contacts = mirror_points(origin), mirror_contacts(contacts)
         if train and self.cfg.get("random_yaw", True):
             a = float(rng.uniform(-math.pi, math.pi))
             qy = _yaw_quat(a)

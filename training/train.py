@@ -12,7 +12,8 @@ One step, per batch of windows (see ``training/data.py``):
   discriminator (LSGAN): real = A's window on its own skeleton, fake = B where B != A, Adam step; its inputs
   (Eq. 11, 12, 18 and bone lengths) are edge-padded by its receptive field so that every frame is scored.
   Project additions (issue 11): the root length scale ``model.root_norm`` (features.py), the contact losses
-  (``loss.weights.contact_velocity / contact_height / penetration``, losses.py) and the balancing options of
+  (``loss.weights.contact_velocity / contact_height / penetration``, losses.py), the self-contact losses (issue
+  19: ``loss.weights.self_penetration / hand_contact``, losses.py; logged also when their weight is 0) and the balancing options of
   the adversarial game in ``adversarial``: ``real_label`` (one-sided label smoothing), ``disc_every`` (a
   discriminator step every k generator steps), ``r1_gamma`` (R1 penalty on real inputs), and
   ``model.disc_spectral_norm``; ``optim.disc_lr`` slows the discriminator.
@@ -24,6 +25,7 @@ Outputs in ``--out``: ``checkpoint.pt`` (every ``checkpoint_every`` steps, at th
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import json
 import os
@@ -39,7 +41,16 @@ import torch
 
 from .data import DEFAULT_DATA_CONFIG, MotionDataset
 from .contract import PARENTS
-from .features import build_features, clip_limits, edge_pad, features_from_positions, normalise, split_outputs
+from .features import (
+    build_features,
+    clip_limits,
+    edge_pad,
+    features_from_positions,
+    normalise,
+    reference_offsets,
+    split_outputs,
+    with_target,
+)
 from .geometry.fk import forward_kinematics
 from .geometry.height import height, root_scale
 from .geometry.quaternion import qnormalize
@@ -57,6 +68,8 @@ from .losses import (
     motion_distance,
     orientation_loss,
     quat_norm_loss,
+    SELF_CONTACT_TERMS,
+    self_contact_losses,
     twist_loss,
 )
 from .model import build_discriminator, build_generator
@@ -79,6 +92,7 @@ DEFAULT_CONFIG: dict = {
         "leaky_slope": 0.2,
         "causal": False,
         "input_skip": False,
+        "self_reference": False,
         "disc_width": 256,
         "disc_receptive_field": 31,
         "disc_dropout": 0.1,
@@ -247,11 +261,24 @@ class Trainer:
         self.G.set_normalisation(mean.to(self.device), std.to(self.device))
 
     # ------------------------------------------------------------------------------------------------ losses
-    def _net(self, net, x):
+    def _net(self, net, x, *more):
         if self.autocast:
             with torch.autocast(device_type=self.device.type, dtype=torch.bfloat16):
-                return net(x).float()
-        return net(x)
+                return net(x, *more).float()
+        return net(x, *more)
+
+    def _gen(self, generator, x, off_src, off_tgt, pad: bool = False):
+        """The generator on un-normalised features ``x`` ``(B, T, 223)`` of a source with offsets ``off_src``
+        for a target ``off_tgt`` (both ``(B, J, 3)``), edge-padded first when ``pad``; self-referenced
+        (``model.self_reference``) with the reference target ``reference_offsets(off_src, off_tgt)``."""
+        mean, std = self.G.in_mean, self.G.in_std
+        clip = torch.as_tensor(clip_limits(), dtype=std.dtype, device=std.device)
+        pl, pr = (self.G.pad_left, self.G.pad_right) if pad else (0, 0)
+        xn = normalise(edge_pad(x, pl, pr), mean, std, clip)
+        if not self.G.self_reference:
+            return self._net(generator, xn)
+        x_ref = with_target(x, reference_offsets(off_src, off_tgt, self.root_norm))
+        return self._net(generator, xn, normalise(edge_pad(x_ref, pl, pr), mean, std, clip))
 
     def forward_losses(self, batch: dict, generator, discriminator) -> dict:
         """Both generator passes and every loss term. Returns a dict with ``total``, each term (scalars), and
@@ -266,8 +293,7 @@ class Trainer:
         same = batch["same"].to(dev)
         pl, pr = self.G.pad_left, self.G.pad_right
         W = rot.shape[1] - pl - pr
-        mean, std = self.G.in_mean, self.G.in_std
-        clip = torch.as_tensor(clip_limits(), dtype=std.dtype, device=std.device)
+        std = self.G.in_std
         lc = self.cfg["loss"]
         beta = float(lc.get("smooth_l1_beta", 1.0))
 
@@ -282,7 +308,7 @@ class Trainer:
 
         # A -> B
         x_a = build_features(rot, root, off_a, off_b, origin, rn)
-        y_b = self._net(generator, normalise(x_a, mean, std, clip))
+        y_b = self._gen(generator, x_a, off_a, off_b)
         qb_raw, r_b = split_outputs(y_b)
         q_b = qnormalize(qb_raw)
         root_b = r_b * l_b[:, None, None] + origin[:, None]
@@ -292,7 +318,7 @@ class Trainer:
         s_a = off_a.clone()
         s_a[:, 0] = 0.0
         x_b = features_from_positions(pos_b, q_b, root_b, l_b, s_a, origin)
-        y_c = self._net(generator, normalise(edge_pad(x_b, pl, pr), mean, std, clip))
+        y_c = self._gen(generator, x_b, off_b, off_a, pad=True)
         qc_raw, r_c = split_outputs(y_c)
         q_c = qnormalize(qc_raw)
         root_c = r_c * l_a[:, None, None] + origin[:, None]
@@ -307,6 +333,10 @@ class Trainer:
         )
         contacts = batch["contacts"].to(dev)[:, pl : pl + W]
         out.update(contact_losses(pos_a, off_a, pos_b, off_b, contacts, batch["floor"].to(dev), self.per_second))
+        # self-contact (issue 19): with both weights 0 the terms are still logged, without a graph
+        w_sc = lc.get("weights", DEFAULT_WEIGHTS)
+        with contextlib.nullcontext() if any(float(w_sc.get(k, 0.0)) > 0 for k in SELF_CONTACT_TERMS) else torch.no_grad():
+            out.update(self_contact_losses(pos_a, off_a, pos_b, off_b))
         fake_feats = disc_features(pos_b, off_b, self.per_second, rn)
         scores = self._disc(discriminator, fake_feats)
         adv = lsgan_generator_loss(scores)
