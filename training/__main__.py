@@ -6,6 +6,7 @@ Commands:
   train     train the generator (training/train.py)
   export    checkpoint -> public/models/<name>/{model.onnx, model.json, MODEL_CARD.md}
   export-stream  a bundle's model.onnx -> model-stream.onnx, the streaming step graph (training/stream.py)
+  self-reference  a bundle -> the same weights in the self-referenced graph (training/selfref_graph.py)
   evaluate  the evaluation protocol on the validation split, network vs the copy baseline
   renormalise  apply the input-normalisation rule (std floor, clamp) to an exported bundle, no retraining
   evalset   link the files a config never trains on into one folder (for `npm run evaluate`)
@@ -51,6 +52,12 @@ def _export_stream(argv):
     return main_export_stream(argv)
 
 
+def _self_reference(argv):
+    from .selfref_graph import main_self_reference
+
+    return main_self_reference(argv)
+
+
 def _evaluate(argv):
     from .evaluate import main_evaluate
 
@@ -70,7 +77,7 @@ def _evalset(argv):
 
 
 COMMANDS = {"evalset": _evalset, "fetch": _fetch, "prepare": _prepare, "train": _train, "export": _export, "export-stream": _export_stream, "evaluate": _evaluate,
-            "renormalise": _renormalise}
+            "renormalise": _renormalise, "self-reference": _self_reference}
 
 
 def main(argv: list[str] | None = None) -> int:

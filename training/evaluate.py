@@ -59,12 +59,18 @@ class _Runner:
     name = "network"
     #: The root length scale L (training/geometry/height.py ``root_scale``: ``"hip"`` or ``"height"``).
     root_norm: str = "height"
+    #: Self-referenced (model.self_reference / model.json selfReference): ``_run`` takes the reference target too.
+    self_reference: bool = False
 
-    def _run(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+    def _run(self, x: np.ndarray, s_ref: np.ndarray | None) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def infer(self, features: np.ndarray, window: int = 2048) -> np.ndarray:
-        """features ``(T, 223)`` (un-normalised) -> raw outputs ``(T, 91)`` (float64)."""
+    def infer(self, features: np.ndarray, window: int = 2048, s_ref: np.ndarray | None = None) -> np.ndarray:
+        """features ``(T, 223)`` (un-normalised) -> raw outputs ``(T, 91)`` (float64); ``s_ref`` ``(66,)`` cm, the
+        reference target of a self-referenced model (training/features.py ``reference_offsets``)."""
+        if self.self_reference and s_ref is None:
+            raise ValueError(f"{self.name} is self-referenced: infer needs s_ref")
+        ref = None if s_ref is None else np.asarray(s_ref, np.float32).reshape(1, -1)
         x = (features - self.mean) / self.std
         if self.clip is not None:
             x = np.clip(x, -self.clip, self.clip)
@@ -75,7 +81,7 @@ class _Runner:
         for a in range(0, T, window):
             b = min(a + window, T)
             chunk = xp[a : b + self.pad_left + self.pad_right][None]
-            out.append(np.asarray(self._run(chunk))[0])
+            out.append(np.asarray(self._run(chunk, ref))[0])
         return np.concatenate(out, 0).astype(np.float64)
 
 
@@ -99,10 +105,21 @@ class TorchRunner(_Runner):
         self.root_norm = str(config.get("model", {}).get("root_norm", "height"))
         self.name = f"checkpoint {Path(checkpoint).name}"
         self.steps = int((config.get("_checkpoint") or {}).get("step", 0)) or None
+        self.self_reference = bool(getattr(gen, "self_reference", False))
 
-    def _run(self, x):
+    def _run(self, x, s_ref):
+        xt = self.torch.from_numpy(x)
         with self.torch.no_grad():
-            return self.gen(self.torch.from_numpy(x)).numpy()
+            if not self.self_reference:
+                return self.gen(xt).numpy()
+            from .features import SLICES
+
+            sl = SLICES["s"]
+            z = (s_ref.astype(np.float64) - self.mean[sl]) / self.std[sl]
+            z = np.clip(z, -self.clip[sl], self.clip[sl])
+            x_ref = x.copy()
+            x_ref[..., sl] = z.astype(np.float32)[:, None, :]
+            return self.gen(xt, self.torch.from_numpy(x_ref)).numpy()
 
 
 class OnnxRunner(_Runner):
@@ -130,9 +147,14 @@ class OnnxRunner(_Runner):
         self.root_norm = str(self.meta.get("rootNormalisation", "height"))
         self.name = f"model {d.name}"
         self.steps = (self.meta.get("training") or {}).get("steps")
+        self.self_reference = bool(self.meta.get("selfReference", False))
+        self.ref_input = self.meta["onnx"].get("referenceInput", "s_ref")
 
-    def _run(self, x):
-        return self.sess.run([self.output], {self.input: x})[0]
+    def _run(self, x, s_ref):
+        feed = {self.input: x}
+        if self.self_reference:
+            feed[self.ref_input] = s_ref
+        return self.sess.run([self.output], feed)[0]
 
 
 # ------------------------------------------------------------------------------------------------ retarget
@@ -141,7 +163,15 @@ class OnnxRunner(_Runner):
 def network_retarget(runner: _Runner, rotations, root, off_a, off_b, window: int = 2048):
     """Source clip on ``off_a`` -> ``(rotations (T, 22, 4), root (T, 3))`` on ``off_b`` (float64)."""
     feats = M.input_features(rotations, root, off_a, off_b, root_norm=runner.root_norm)
-    y = runner.infer(feats, window)
+    s_ref = None
+    if runner.self_reference:
+        import torch
+
+        from .features import reference_offsets
+
+        f64 = lambda o: torch.as_tensor(np.asarray(o, np.float64))  # noqa: E731
+        s_ref = reference_offsets(f64(off_a), f64(off_b), runner.root_norm).numpy().reshape(-1)
+    y = runner.infer(feats, window, s_ref)
     T = y.shape[0]
     q = standardize_quaternion_np(qnormalize_np(y[:, :88].reshape(T, 22, 4)))
     r = y[:, 88:91] * root_scale_np(off_b, runner.root_norm) + M.origin_of(root)

@@ -6,7 +6,8 @@ float32 (normalised, edge-padded), output `y` `(N, T, 91)` float32, dynamic N an
 folded into the convolutions and dropout removed (training/model.py `export_generator`); the traced module slices
 its residuals with constant (negative) indices, so the graph has no Shape/Gather int64 arithmetic; every Conv has
 explicit `pads` (zero: valid convolutions). Before anything is written, onnxruntime is checked against torch to
-1e-5 on random inputs of two lengths and two batch sizes.
+1e-5 on random inputs of two lengths and two batch sizes. A self-referenced checkpoint (``model.self_reference``)
+gets the self-referenced graph of training/selfref_graph.py (second input ``s_ref``), checked against torch too.
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def export_onnx(generator, path: Path, opset: int = OPSET, lengths=(1, 37), batc
     g = torch.Generator().manual_seed(seed)
     inputs = [torch.randn(n, t + pl + pr, C, generator=g) for n, t in zip(batches, lengths)]
     with torch.no_grad():
-        ref = [gen(x).numpy() for x in inputs]
+        ref = [gen.forward_plain(x).numpy() if hasattr(gen, "forward_plain") else gen(x).numpy() for x in inputs]
         fold_err = max(float(np.abs(graph(x).numpy() - r).max()) for x, r in zip(inputs, ref))
     scale = max(1.0, max(float(np.abs(r).max()) for r in ref))
     if fold_err > 1e-4 * scale:
@@ -159,10 +160,57 @@ def export_onnx(generator, path: Path, opset: int = OPSET, lengths=(1, 37), batc
         path.unlink(missing_ok=True)
         raise ExportError(f"onnxruntime differs from torch by {err:.3g} (tolerance {PARITY_TOL} x {scale:.3g})")
     shape_ops = [o for o in ops if o in ("Shape", "Gather", "Range", "ConstantOfShape", "Expand")]
-    return {
+    report = {
         "maxAbsDiff": err, "lengths": list(lengths), "batches": list(batches), "outputScale": scale,
         "ops": ops, "shapeOps": shape_ops, "foldError": fold_err, "padLeft": pl, "padRight": pr,
     }
+    if getattr(gen, "self_reference", False):
+        report.update(_self_reference_onnx(gen, path, inputs, g))
+    return report
+
+
+def _self_reference_onnx(gen, path: Path, inputs, g) -> dict:
+    """Wrap the plain graph just written at ``path`` in the self-referenced graph (training/selfref_graph.py)
+    and check it in onnxruntime against the torch generator ``gen(x, x_ref)``; rewrites ``path``."""
+    import onnx
+    import onnxruntime as ort
+    import torch
+
+    from .features import SLICES
+    from .selfref_graph import SelfReferenceError, check_self_reference, normalise_s, self_reference_model
+
+    sl = SLICES["s"]
+    s_mean = gen.in_mean[sl].detach().cpu().numpy().astype(np.float32)
+    s_std = gen.in_std[sl].detach().cpu().numpy().astype(np.float32)
+    from .normalisation import CLIP_BLOCKS, CLIP_LIMIT
+
+    clip = CLIP_LIMIT if "s" in CLIP_BLOCKS else None
+    pl, pr = int(gen.pad_left), int(gen.pad_right)
+    plain_bytes = path.read_bytes()
+    try:
+        model = self_reference_model(onnx.load_from_string(plain_bytes), s_mean, s_std, clip, pl, pr)
+        sr_bytes = model.SerializeToString()
+        check = check_self_reference(plain_bytes, sr_bytes, s_mean, s_std, clip, pl, pr)
+    except SelfReferenceError as e:
+        path.unlink(missing_ok=True)
+        raise ExportError(f"self-referenced graph: {e}") from e
+    sess = ort.InferenceSession(sr_bytes, providers=["CPUExecutionProvider"])
+    errs, scale = [], 1.0
+    for x in inputs:
+        s_ref = (torch.randn(x.shape[0], sl.stop - sl.start, generator=g).numpy() * s_std * 2 + s_mean).astype(np.float32)
+        x_ref = x.clone()
+        x_ref[..., sl] = torch.from_numpy(normalise_s(s_ref, s_mean, s_std, clip))[:, None, :]
+        with torch.no_grad():
+            want = gen(x, x_ref).numpy()
+        y = sess.run(["y"], {"x": x.numpy(), "s_ref": s_ref})[0]
+        scale = max(scale, float(np.abs(want).max()))
+        errs.append(float(np.abs(y - want).max()))
+    err = max(errs)
+    if not err <= PARITY_TOL * scale:
+        path.unlink(missing_ok=True)
+        raise ExportError(f"self-referenced graph: onnxruntime differs from torch by {err:.3g} (tolerance {PARITY_TOL} x {scale:.3g})")
+    path.write_bytes(sr_bytes)
+    return {"selfReference": True, "selfReferenceMaxAbsDiff": err, "selfReferenceIdentity": check["identityMaxAbsDiff"]}
 
 
 # ------------------------------------------------------------------------------------------------ metadata
@@ -309,6 +357,12 @@ def build_model_json(name: str, gen, config: dict, norm: dict, check: dict, data
             "stepSeconds": log.get("stepSeconds"),
         },
     }
+    if check.get("selfReference"):
+        from .selfref_graph import REF_META
+
+        doc["selfReference"] = True
+        doc["onnx"].update(REF_META)
+        doc["onnx"]["selfReferenceParityMaxAbsDiff"] = check["selfReferenceMaxAbsDiff"]
     if metrics is not None:
         doc["metrics"] = metrics
     return doc
@@ -357,13 +411,27 @@ def write_parity(gen, dest: Path) -> None:
 
     pl, pr = int(gen.pad_left), int(gen.pad_right)
     x = parity_input(**PARITY, pad_left=pl, pad_right=pr)
+    gen = gen.eval().float().cpu()
+    extra, ref_comment = {}, ""
     with torch.no_grad():
-        y = gen.eval().float().cpu()(torch.from_numpy(x)).numpy()
+        if getattr(gen, "self_reference", False):
+            from .features import SLICES
+            from .normalisation import CLIP_LIMIT
+            from .selfref_graph import PARITY_REFERENCE_COMMENT, normalise_s, parity_reference
+
+            sl = SLICES["s"]
+            s_ref = parity_reference(x.shape[0])
+            x_ref = x.copy()
+            x_ref[..., sl] = normalise_s(s_ref, gen.in_mean[sl].numpy(), gen.in_std[sl].numpy(), CLIP_LIMIT)[:, None, :]
+            y = gen(torch.from_numpy(x), torch.from_numpy(x_ref)).numpy()
+            extra, ref_comment = {"referenceShape": list(s_ref.shape)}, f" {PARITY_REFERENCE_COMMENT};"
+        else:
+            y = gen(torch.from_numpy(x)).numpy()
     doc = {
         "comment": "x[n,t,c] = sin(A*t + B*c + C*n) + D*cos(E*t*((c mod 7) + 1)) in float64, cast to float32; "
-                   "shape [N, T + padLeft + padRight, 223]; y = torch (eval mode, BatchNorm not folded) [N, T, 91].",
+                   f"shape [N, T + padLeft + padRight, 223];{ref_comment} y = torch (eval mode, BatchNorm not folded) [N, T, 91].",
         "torch": torch.__version__, "padLeft": pl, "padRight": pr, "input": PARITY,
-        "inputShape": list(x.shape), "outputShape": list(y.shape),
+        "inputShape": list(x.shape), **extra, "outputShape": list(y.shape),
         "output": [float(np.float32(v)) for v in y.reshape(-1)],
     }
     (dest / "parity.json").write_text(json.dumps(doc, separators=(",", ":")) + "\n")

@@ -207,6 +207,12 @@ class Generator(TemporalConvNet):
             if isinstance(m, PairedDropout):
                 m.paired = on
 
+    def forward_plain(self, x: torch.Tensor) -> torch.Tensor:
+        """The network without the reference pass: ``D(x)``, plus the copy with ``input_skip`` (the graph the
+        exporter traces; a self-referenced model wraps it)."""
+        y = self.forward_nct(x.transpose(1, 2)).transpose(1, 2)
+        return y + self.copy_output(x) if self.input_skip else y
+
     def forward(self, x: torch.Tensor, x_ref: torch.Tensor | None = None) -> torch.Tensor:
         """``(N, T + pad_left + pad_right, 223)`` normalised -> ``(N, T, 91)`` raw q^B (unnormalised quaternions)
         and r^B (in L(target)).
@@ -217,8 +223,7 @@ class Generator(TemporalConvNet):
         if x_ref is None:
             if self.self_reference:
                 raise ValueError("this generator is self-referenced (model.self_reference): call it with x_ref")
-            y = self.forward_nct(x.transpose(1, 2)).transpose(1, 2)
-            return y + self.copy_output(x) if self.input_skip else y
+            return self.forward_plain(x)
         if not self.self_reference:
             raise ValueError("x_ref given to a generator without model.self_reference")
         if x_ref.shape != x.shape:

@@ -19,6 +19,9 @@ the conv's, reordered tap-major): on onnxruntime-web a Conv over a window of one
 more. After frames ``0..n`` of the (edge-padded) input, ``y`` is the full graph's output centred on frame
 ``n - padRight``; it is valid once ``n >= receptiveField - 1`` (the zero initial states have left every layer).
 
+Self-referenced bundles (model.json ``selfReference``, training/selfref_graph.py): one more input ``s_ref``
+``[1, 66]`` (cm, the same every frame), and every state has batch 2 (the frame and its reference run together).
+
 ``build_stream_onnx`` checks the step graph against the full graph in onnxruntime before returning (a parity
 input of 200 frames fed frame by frame).
 """
@@ -67,9 +70,14 @@ def _full_graph_parts(model) -> dict:
     return {"expand": expand, "blocks": blocks, "extra": extra, "head": head, "alpha": alpha or 0.01, "skip": skip}
 
 
-def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 154), r_slice=(154, 157)):
+def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 154), r_slice=(154, 157),
+                       self_reference=None):
     """The step graph (module doc) of the full graph ``full_model`` (an ``onnx.ModelProto``); returns
-    ``(model, states)`` with ``states`` the list of ``{"input", "output", "shape"}`` for model.json."""
+    ``(model, states)`` with ``states`` the list of ``{"input", "output", "shape"}`` for model.json.
+
+    ``self_reference`` ``(s_mean (66,), s_std (66,), clip or None)`` (training/selfref_graph.py): the step graph
+    of the self-referenced model, with the second input ``s_ref`` ``[1, 66]`` cm; the frame and its reference
+    run as a batch of 2 (every state ``[2, ...]``: the state of both passes) and ``y = D(x) - D(x_ref) + copy``."""
     from onnx import TensorProto, helper, numpy_helper
 
     p = _full_graph_parts(full_model)
@@ -81,6 +89,7 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
     if pad_left + pad_right + 1 != rf:
         raise StreamExportError(f"padLeft + padRight + 1 = {pad_left + pad_right + 1} but the graph's receptive field is {rf}")
     causal = pad_right == 0
+    B = 1 if self_reference is None else 2
     nodes, inits, inputs, outputs, states = [], [], [], [], []
     counter = [0]
 
@@ -109,7 +118,7 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
         return const(name, np.asarray(dims, np.int64))
 
     def gemm(x2, c, tag):
-        """[1, k C_in] x the conv's weight as a matrix [k C_in, C_out] (tap-major) + bias -> [1, C_out]."""
+        """[B, k C_in] x the conv's weight as a matrix [k C_in, C_out] (tap-major) + bias -> [1, C_out]."""
         w = np.asarray(c["w"], np.float32)  # [C_out, C_in, k]
         wm = np.ascontiguousarray(w.transpose(2, 1, 0).reshape(w.shape[2] * w.shape[1], w.shape[0]))
         return node("Gemm", [x2, const(f"{tag}.weight", wm), const(f"{tag}.bias", np.asarray(c["b"], np.float32))])
@@ -121,18 +130,21 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
         """The dilated conv of (state of `reach` past frames, h3 [1, 1, C]); returns (output [1, C_out], window
         [1, reach + 1, C]) and writes the new state. The taps are the window's frames 0, d, 2d."""
         C = int(c["w"].shape[1])
-        s = state(f"s{len(states)}", [1, reach, C])
-        win = node("Concat", [s, h3], axis=1)  # [1, reach + 1, C], time-major
+        s = state(f"s{len(states)}", [B, reach, C])
+        win = node("Concat", [s, h3], axis=1)  # [B, reach + 1, C], time-major
         nodes.append(helper.make_node("Slice", [win, const(f"{s}_st", [1], np.int64), const(f"{s}_en", [reach + 1], np.int64),
                                                 const(f"{s}_ax", [1], np.int64)], [f"{s}_next"]))
         taps = win if d == 1 else node("Gather", [win, const(f"{s}_taps", np.asarray([0, d, 2 * d], np.int64))], axis=1)
-        flat = node("Reshape", [taps, shape(f"{s}_flat", [1, 3 * C])])
+        flat = node("Reshape", [taps, shape(f"{s}_flat", [B, 3 * C])])
         return gemm(flat, c, tag), win
 
     inputs.append(helper.make_tensor_value_info("x", TensorProto.FLOAT, [1, 1, cin]))
-    h = act(ring_conv("x", p["expand"], 2, 1, "expand.conv")[0])  # [1, W]
-    w3 = shape("frame_w", [1, 1, width])
-    w2 = shape("row_w", [1, width])
+    xin = "x"
+    if self_reference is not None:
+        xin = _reference_pair(self_reference, cin, inputs, nodes, const, node)  # [2, 1, C_in]: x and x_ref
+    h = act(ring_conv(xin, p["expand"], 2, 1, "expand.conv")[0])  # [B, W]
+    w3 = shape("frame_w", [B, 1, width])
+    w2 = shape("row_w", [B, width])
     for i, (dc, pc) in enumerate(p["blocks"]):
         d = int(dc["d"])
         h3 = node("Reshape", [h, w3])
@@ -141,16 +153,22 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
         z = act(gemm(act(z), pc, f"blocks.{i}.pointwise.conv"))
         h = node("Add", [res, z])
     h = act(gemm(h, p["extra"], "extra.conv"))
-    y = node("Reshape", [gemm(h, p["head"], "head"), shape("frame_out", [1, 1, cout])])  # [1, 1, C_out]
+    y = node("Reshape", [gemm(h, p["head"], "head"), shape("frame_out", [B, 1, cout])])  # [B, 1, C_out]
+    if self_reference is not None:
+        if p["skip"] is None:
+            raise StreamExportError("a self-referenced graph needs the input skip (q_std, q_mean, r_std, r_mean)")
+        y = node("Sub", [slice_t(y, 0, 1, axis=0), slice_t(y, 1, 2, axis=0)])  # D(x) - D(x_ref), [1, 1, C_out]
     if p["skip"] is not None:
         if pad_right > 0:
-            sx = state(f"s{len(states)}", [1, pad_right, cin])
-            xs = node("Concat", [sx, "x"], axis=1)  # [1, padRight + 1, C_in]
+            sx = state(f"s{len(states)}", [B, pad_right, cin])
+            xs = node("Concat", [sx, xin], axis=1)  # [B, padRight + 1, C_in]
             nodes.append(helper.make_node("Slice", [xs, const("sx_st", [1], np.int64), const("sx_en", [pad_right + 1], np.int64),
                                                     const("sx_ax", [1], np.int64)], [f"{sx}_next"]))
             xc = slice_t(xs, 0, 1, axis=1)
         else:
-            xc = "x"
+            xc = xin
+        if self_reference is not None:
+            xc = slice_t(xc, 0, 1, axis=0)  # the copy: the source's own q and r (the same in both halves)
         q = node("Add", [node("Mul", [slice_t(xc, q_slice[0], q_slice[1]), const("q_std", p["skip"]["q_std"])]),
                          const("q_mean", p["skip"]["q_mean"])])
         r = node("Add", [node("Mul", [slice_t(xc, r_slice[0], r_slice[1]), const("r_std", p["skip"]["r_std"])]),
@@ -167,13 +185,37 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
     return model, states
 
 
-def run_stream(sess, states: list[dict], frames: np.ndarray) -> np.ndarray:
-    """Feed ``frames`` ``[L, C_in]`` through a step session from zero states; returns every ``y`` ``[L, C_out]``."""
+def _reference_pair(self_reference, cin: int, inputs: list, nodes: list, const, node) -> str:
+    """Nodes turning the inputs ``x`` ``[1, 1, C_in]`` and ``s_ref`` ``[1, 66]`` cm into ``[x; x_ref]``
+    ``[2, 1, C_in]`` (x_ref: x with the s block replaced by s_ref normalised and clamped as in
+    training/selfref_graph.py). Appends ``s_ref`` to ``inputs``; returns the pair's name."""
+    from onnx import TensorProto, helper
+
+    from .selfref_graph import REF_INPUT
+
+    s_mean, s_std, clip = self_reference
+    ns = int(np.asarray(s_mean).shape[0])
+    inputs.append(helper.make_tensor_value_info(REF_INPUT, TensorProto.FLOAT, [1, ns]))
+    z = node("Div", [node("Sub", [REF_INPUT, const("sr_s_mean", np.asarray(s_mean, np.float32))]),
+                     const("sr_s_std", np.asarray(s_std, np.float32))])
+    if clip is not None:
+        z = node("Clip", [z, const("sr_lo", np.asarray(-clip, np.float32)), const("sr_hi", np.asarray(clip, np.float32))])
+    s3 = node("Reshape", [z, const("sr_s_shape", np.asarray([1, 1, ns], np.int64))])
+    pqr = node("Slice", ["x", const("sr_pqr_s", [0], np.int64), const("sr_pqr_e", [cin - ns], np.int64),
+                         const("sr_pqr_a", [2], np.int64)])
+    x_ref = node("Concat", [pqr, s3], axis=2)
+    return node("Concat", ["x", x_ref], axis=0)
+
+
+def run_stream(sess, states: list[dict], frames: np.ndarray, s_ref: np.ndarray | None = None) -> np.ndarray:
+    """Feed ``frames`` ``[L, C_in]`` through a step session from zero states (with ``s_ref`` ``[1, 66]`` cm on
+    every frame for a self-referenced graph); returns every ``y`` ``[L, C_out]``."""
     st = {s["input"]: np.zeros(s["shape"], np.float32) for s in states}
     names = ["y"] + [s["output"] for s in states]
+    extra = {} if s_ref is None else {"s_ref": np.asarray(s_ref, np.float32)}
     ys = []
     for t in range(frames.shape[0]):
-        outs = sess.run(names, {"x": frames[t : t + 1][None].astype(np.float32), **st})
+        outs = sess.run(names, {"x": frames[t : t + 1][None].astype(np.float32), **st, **extra})
         ys.append(outs[0][0, 0])
         st = {s["input"]: o for s, o in zip(states, outs[1:])}
     return np.stack(ys)
@@ -182,7 +224,8 @@ def run_stream(sess, states: list[dict], frames: np.ndarray) -> np.ndarray:
 def check_stream(full_bytes: bytes, stream_bytes: bytes, states: list[dict], pad_left: int, pad_right: int,
                  T: int = 120, seed: int = 0) -> tuple[float, float]:
     """``(max abs difference, max(1, max |y|))`` between the step graph fed frame by frame and the full graph on
-    a random input of ``T + pad_left + pad_right`` frames (onnxruntime, CPU, one thread)."""
+    a random input of ``T + pad_left + pad_right`` frames (onnxruntime, CPU, one thread); a self-referenced
+    full graph (a second input ``s_ref``) gets a random reference target too."""
     import onnxruntime as ort
 
     so = ort.SessionOptions()
@@ -192,8 +235,13 @@ def check_stream(full_bytes: bytes, stream_bytes: bytes, states: list[dict], pad
     step = ort.InferenceSession(stream_bytes, so, providers=["CPUExecutionProvider"])
     cin = full.get_inputs()[0].shape[2]
     x = np.random.default_rng(seed).standard_normal((T + pad_left + pad_right, int(cin))).astype(np.float32)
-    ref = full.run(None, {full.get_inputs()[0].name: x[None]})[0][0]  # [T, C_out]
-    ys = run_stream(step, states, x)[pad_left + pad_right :]
+    s_ref = None
+    feed = {full.get_inputs()[0].name: x[None]}
+    if len(full.get_inputs()) > 1:
+        s_ref = (np.random.default_rng(seed + 1).standard_normal((1, int(full.get_inputs()[1].shape[1]))) * 20).astype(np.float32)
+        feed[full.get_inputs()[1].name] = s_ref
+    ref = full.run(None, feed)[0][0]  # [T, C_out]
+    ys = run_stream(step, states, x, s_ref)[pad_left + pad_right :]
     if ys.shape != ref.shape:
         raise StreamExportError(f"step graph gave {ys.shape} frames, the full graph {ref.shape}")
     return float(np.abs(ys - ref).max()), max(1.0, float(np.abs(ref).max()))
@@ -213,7 +261,12 @@ def export_stream(bundle_dir: Path, quiet: bool = False) -> dict:
     pr = int(meta.get("padRight", meta["pad"]))
     full_path = bundle_dir / meta["onnx"]["file"]
     full_bytes = full_path.read_bytes()
-    model, states = build_stream_model(onnx.load_from_string(full_bytes), pl, pr)
+    sr = None
+    if meta.get("selfReference"):
+        from .selfref_graph import s_normalisation
+
+        sr = s_normalisation(meta)
+    model, states = build_stream_model(onnx.load_from_string(full_bytes), pl, pr, self_reference=sr)
     stream_bytes = model.SerializeToString()
     err, scale = check_stream(full_bytes, stream_bytes, states, pl, pr)
     if not err <= STREAM_PARITY_TOL * scale:
@@ -225,6 +278,8 @@ def export_stream(bundle_dir: Path, quiet: bool = False) -> dict:
         "builtFrom": {"file": meta["onnx"]["file"], "sha256": hashlib.sha256(full_bytes).hexdigest()},
         "parityMaxAbsDiff": err, "sha256": hashlib.sha256(stream_bytes).hexdigest(),
     }
+    if sr is not None:
+        entry["referenceInput"] = "s_ref"
     meta["stream"] = entry
     from .export import dumps_compact
 
