@@ -70,11 +70,11 @@ export {
   type StreamState, type TrainingDataEntry,
 } from './model/bundle.js';
 export {
-  INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, type InputFeatures,
+  INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, referenceOffsets, type InputFeatures,
 } from './model/features.js';
 export {
   BackendError, createSession, defaultNumThreads, useOrt, webGpuAvailability,
-  type Backend, type BackendAttempt, type ModelSession, type RunOutput, type SessionOptions,
+  type Backend, type BackendAttempt, type ExtraInputs, type ModelSession, type RunOutput, type SessionOptions,
 } from './model/session.js';
 export { DEFAULT_WINDOW_SIZE } from './model/infer.js';
 export {

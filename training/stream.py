@@ -51,6 +51,8 @@ def _full_graph_parts(model) -> dict:
         attrs = {a.name: a for a in n.attribute}
         if n.op_type == "Constant" and "value" in attrs:  # the exporter may hold (deduplicated) weights as Constants
             init[n.output[0]] = numpy_helper.to_array(attrs["value"].t)
+        if n.op_type == "Identity" and n.input[0] in init:  # or as Identity of one initializer (equal biases)
+            init[n.output[0]] = init[n.input[0]]
         if n.op_type == "Conv":
             if len(n.input) < 3 or n.input[1] not in init or n.input[2] not in init:
                 raise StreamExportError(f"Conv {n.name or n.output[0]} has no weight/bias initializers")

@@ -51,6 +51,12 @@ export interface ModelMeta {
   causal: boolean;
   /** The streaming step graph, when the bundle has one (docs/ARCHITECTURE.md, "Streaming"). */
   stream?: StreamMeta;
+  /**
+   * A self-referenced graph (docs/ARCHITECTURE.md, "Self reference"): it takes a second input, `onnx.referenceInput`
+   * `[N, 66]`, the reference target's canonical offsets in cm (features.ts `referenceOffsets`), and outputs
+   * `copy + D(x) - D(x_ref)`: the copy, exactly, onto a target of the source's proportions. Default false.
+   */
+  selfReference: boolean;
   /** Per-frame input channels in order: p (3J), q (4J), r (3), s (3J). */
   inputBlocks: FeatureBlock[];
   /** Per-frame output channels in order: q (4J), r (3). */
@@ -81,6 +87,8 @@ export interface ModelMeta {
     opset: number;
     /** Optional sha256 (hex) of the ONNX file; checked when present and WebCrypto is available. */
     sha256?: string;
+    /** The second input of a self-referenced graph (`selfReference`), `[N, 66]` cm. */
+    referenceInput?: string;
   };
   training: {
     data: TrainingDataEntry[];
@@ -97,7 +105,10 @@ export interface ModelMeta {
 export interface StreamState {
   input: string;
   output: string;
-  /** `[1, channels, frames]` (or `[1, frames, channels]` for the input-skip delay line), all positive. */
+  /**
+   * `[B, frames, channels]`, all positive; B is 1, or 2 for a self-referenced model (the frame and its reference
+   * run as one batch).
+   */
   shape: number[];
 }
 
@@ -111,6 +122,8 @@ export interface StreamMeta {
   states: StreamState[];
   /** Frames between the newest input and the output frame: `padRight`. */
   delay: number;
+  /** A self-referenced step graph's second input `[1, 66]` cm (the same every frame). */
+  referenceInput?: string;
   opset?: number;
   sha256?: string;
   [key: string]: unknown;
@@ -238,7 +251,7 @@ function relativeFile(file: string, path: string): void {
   }
 }
 
-function validateStream(v: unknown, padRight: number): void {
+function validateStream(v: unknown, padRight: number, selfReference: boolean): void {
   if (!isObject(v)) fail('stream', 'must be an object {file, input, output, states, delay}');
   relativeFile(str(v, 'file', 'stream.file'), 'stream.file');
   str(v, 'input', 'stream.input');
@@ -253,10 +266,13 @@ function validateStream(v: unknown, padRight: number): void {
     str(st, 'input', `${path}.input`);
     str(st, 'output', `${path}.output`);
     const shape = get(st, 'shape', `${path}.shape`);
-    if (!Array.isArray(shape) || shape.length !== 3 || shape.some((d) => !Number.isInteger(d) || d < 1) || shape[0] !== 1) {
-      fail(`${path}.shape`, 'must be [1, a, b] with positive integers');
+    const batch = selfReference ? 2 : 1;
+    if (!Array.isArray(shape) || shape.length !== 3 || shape.some((d) => !Number.isInteger(d) || d < 1) || shape[0] !== batch) {
+      fail(`${path}.shape`, `must be [${batch}, a, b] with positive integers${selfReference ? ' (a self-referenced step graph carries both passes)' : ''}`);
     }
   });
+  if (selfReference) str(v, 'referenceInput', 'stream.referenceInput');
+  else if (v.referenceInput !== undefined) fail('stream.referenceInput', 'is only for a self-referenced model ("selfReference": true)');
   if (v.sha256 !== undefined && (typeof v.sha256 !== 'string' || !/^[0-9a-f]{64}$/i.test(v.sha256))) {
     fail('stream.sha256', 'must be 64 hex digits when given');
   }
@@ -355,6 +371,14 @@ export function validateMeta(json: unknown): ModelMeta {
   if (o.sha256 !== undefined && (typeof o.sha256 !== 'string' || !/^[0-9a-f]{64}$/i.test(o.sha256))) {
     fail('onnx.sha256', 'must be 64 hex digits when given');
   }
+  if (m.selfReference !== undefined && typeof m.selfReference !== 'boolean') fail('selfReference', 'must be true or false');
+  const selfReference = m.selfReference === true;
+  if (selfReference) {
+    const ref = str(o, 'referenceInput', 'onnx.referenceInput');
+    if (ref === o.input) fail('onnx.referenceInput', `must differ from onnx.input ("${ref}")`);
+  } else if (o.referenceInput !== undefined) {
+    fail('onnx.referenceInput', 'is only for a self-referenced model ("selfReference": true)');
+  }
 
   const t = obj(m, 'training');
   const data = get(t, 'data', 'training.data');
@@ -372,9 +396,9 @@ export function validateMeta(json: unknown): ModelMeta {
   }
   if (t.codeVersion !== undefined && typeof t.codeVersion !== 'string') fail('training.codeVersion', 'must be a string');
   if (m.metrics !== undefined && !isObject(m.metrics)) fail('metrics', 'must be an object');
-  if (m.stream !== undefined) validateStream(m.stream, padRight);
+  if (m.stream !== undefined) validateStream(m.stream, padRight, selfReference);
 
-  return { ...m, rootNormalisation: rn, padLeft, padRight, causal } as unknown as ModelMeta;
+  return { ...m, rootNormalisation: rn, padLeft, padRight, causal, selfReference } as unknown as ModelMeta;
 }
 
 /** True under Node.js (not in a browser or a worker). */

@@ -183,3 +183,26 @@ export function decodeOutput(
   qnormalizeAll(rotations);
   return { skeleton: target, fps, frameCount: T, rotations, rootPositions };
 }
+
+/**
+ * The reference target of a self-referenced model (model.json `selfReference`; docs/ARCHITECTURE.md, "Self
+ * reference"): the source's canonical offsets scaled to the target's size, `offsets(source) * L(target) /
+ * L(source)` with L the model's root length scale (the same L as the r features), root row zero. For a target
+ * that is the source scaled uniformly it is the target's own s, so the network's correction cancels.
+ * @param source the source's canonical skeleton.
+ * @param target the target's canonical skeleton.
+ * @param rootNormalisation the model's root length scale (model.json `rootNormalisation`).
+ * @returns `[22 * 3]` cm (the graph's `s_ref` input for one clip).
+ */
+export function referenceOffsets(source: Skeleton, target: Skeleton, rootNormalisation: 'hip' | 'height' = 'height'): Float32Array {
+  const J = FEATURE_JOINTS;
+  if (source.offsets.length !== 3 * J || target.offsets.length !== 3 * J) {
+    throw new Error(`referenceOffsets: expected canonical ${J}-joint skeletons, got ${source.offsets.length / 3} and ${target.offsets.length / 3} joints`);
+  }
+  const ls = rootScale(source, rootNormalisation), lt = rootScale(target, rootNormalisation);
+  if (!(ls > 0) || !(lt > 0)) throw new Error(`referenceOffsets: root scales must be > 0, got source ${ls} and target ${lt} cm`);
+  const k = lt / ls;
+  const out = new Float32Array(3 * J);
+  for (let i = 3; i < 3 * J; i++) out[i] = source.offsets[i] * k;
+  return out;
+}

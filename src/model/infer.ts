@@ -7,7 +7,7 @@
  * `padRight`; a causal model has padRight 0) is padded with `padLeft` copies of the first frame and `padRight`
  * of the last.
  */
-import type { ModelSession } from './session.js';
+import type { ExtraInputs, ModelSession } from './session.js';
 
 /** Options for {@link runWindowed}. */
 export interface WindowedOptions {
@@ -23,6 +23,8 @@ export interface WindowedOptions {
   onProgress?: (doneFrames: number, totalFrames: number) => void;
   /** Checked before each window; when aborted the promise rejects with an AbortError. */
   signal?: AbortSignal;
+  /** The graph's other inputs, the same for every window (a self-referenced graph's `s_ref` `[1, 66]`). */
+  extra?: ExtraInputs;
 }
 
 /** Default number of output frames per window. */
@@ -84,7 +86,7 @@ export async function runWindowed(
       const f = Math.min(T - 1, Math.max(0, first + i));
       x.set(features.subarray(f * C, (f + 1) * C), i * C);
     }
-    const y = await session.run(x, [1, L, C]);
+    const y = await session.run(x, [1, L, C], options.extra);
     const dims = y.dims;
     if (dims.length !== 3 || dims[0] !== 1 || dims[1] !== w) {
       throw new Error(`runWindowed: the graph returned dims [${dims.join(', ')}] for input [1, ${L}, ${C}]; expected [1, ${w}, C_out] (${padLeft === padRight ? `is pad=${pad} right?` : `are padLeft=${padLeft}, padRight=${padRight} right?`})`);

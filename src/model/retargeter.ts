@@ -9,10 +9,10 @@ import { resampleMotion } from '../retarget/resample.js';
 import type { Motion, Skeleton } from '../types.js';
 import { BundleError, type ModelBundle, type ModelMeta } from './bundle.js';
 import { MAX_BVH_FRAMES } from '../bvh/parse.js';
-import { buildInputFeatures, decodeOutput, normaliseFeatures } from './features.js';
+import { buildInputFeatures, decodeOutput, normaliseFeatures, referenceOffsets } from './features.js';
 import { abortError, runWindowed } from './infer.js';
 import {
-  BackendError, createSession, type Backend, type BackendAttempt, type ModelSession, type SessionOptions,
+  BackendError, createSession, type Backend, type BackendAttempt, type ExtraInputs, type ModelSession, type SessionOptions,
 } from './session.js';
 
 /** Options for {@link createRetargeter}. */
@@ -96,6 +96,37 @@ async function openSession(bundle: ModelBundle, options: SessionOptions): Promis
 }
 
 /**
+ * The graph's other inputs for one clip: a self-referenced graph's `s_ref` `[1, 66]` (the reference target,
+ * features.ts `referenceOffsets`); nothing for a plain graph.
+ */
+export function graphExtras(bundle: ModelBundle, reference: Float32Array): ExtraInputs | undefined {
+  const ref = bundle.meta.onnx.referenceInput;
+  return bundle.meta.selfReference && ref ? { [ref]: { data: reference, dims: [1, reference.length] } } : undefined;
+}
+
+/** A reference input of zeros `[size of the s block]` (for the runs that check the graph, not a clip). */
+function zeroReference(bundle: ModelBundle): Float32Array {
+  return new Float32Array(bundle.meta.inputBlocks.find((b) => b.name === 's')?.size ?? 0);
+}
+
+/**
+ * The graph's inputs must be what model.json says: `onnx.input` alone, or with `onnx.referenceInput` for a
+ * self-referenced model (a bundle whose model.json and model.onnx come from different exports fails here).
+ */
+export function checkGraphInputs(names: readonly string[] | undefined, bundle: ModelBundle, location = bundle.onnxLocation): void {
+  if (!names) return;
+  const { onnx, selfReference } = bundle.meta;
+  const want = selfReference ? [onnx.input, onnx.referenceInput!] : [onnx.input];
+  const missing = want.filter((n) => !names.includes(n));
+  const extra = names.filter((n) => !want.includes(n));
+  if (missing.length === 0 && extra.length === 0) return;
+  const field = selfReference ? 'onnx.referenceInput' : 'selfReference';
+  throw new BundleError(`${location}: the graph takes inputs ${names.join(', ')} but model.json ` +
+    (selfReference ? `says it is self-referenced with inputs ${want.join(', ')}` : `names only "${onnx.input}" (no "selfReference": true)`) +
+    '; model.json and the ONNX file must come from the same export', field);
+}
+
+/**
  * The graph must take exactly `pad` frames of context on each side: `2 * pad + 1` input frames give one output
  * frame of `outputChannels`. Anything else (an error, another length) means model.json's `pad` does not fit.
  */
@@ -109,7 +140,8 @@ async function checkPad(session: ModelSession, bundle: ModelBundle): Promise<voi
   };
   let dims: readonly number[];
   try {
-    dims = (await session.run(new Float32Array(L * bundle.inputChannels), [1, L, bundle.inputChannels])).dims;
+    const extra = graphExtras(bundle, zeroReference(bundle));
+    dims = (await session.run(new Float32Array(L * bundle.inputChannels), [1, L, bundle.inputChannels], extra)).dims;
   } catch (e) {
     return fail(`failed to run (${String((e as Error).message ?? e).replace(/^.*ERROR_MESSAGE: /, '')})`);
   }
@@ -136,10 +168,12 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
     outputName: meta.onnx.output,
     verifyWebGpu: options.verifyWebGpu,
     probeDims: [1, meta.padLeft + meta.padRight + 8, bundle.inputChannels],
+    probeExtra: graphExtras(bundle, zeroReference(bundle)),
   };
   let session: ModelSession | null = await openSession(bundle, sessionOptions);
   const live = session;
   try {
+    checkGraphInputs(live.inputNames, bundle);
     await checkPad(live, bundle);
   } catch (e) {
     await live.release().catch(() => undefined);
@@ -177,6 +211,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
         windowSize: opts.windowSize,
         onProgress: opts.onProgress,
         signal: opts.signal,
+        extra: graphExtras(bundle, referenceOffsets(atModelFps.skeleton, target, meta.rootNormalisation)),
       });
       const decoded = decodeOutput(y, target, origin, meta.fps, meta.rootNormalisation);
       const motion = decoded.fps === source.fps && decoded.frameCount === source.frameCount

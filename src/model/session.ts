@@ -38,6 +38,8 @@ export interface SessionOptions {
   verifyWebGpu?: boolean;
   /** Probe input shape `[1, L, C]` for the WebGPU check (for the TDCN: `[1, 2 * pad + 8, 223]`). */
   probeDims?: readonly [number, number, number];
+  /** The graph's other inputs for the probe run (a self-referenced graph's `s_ref`). */
+  probeExtra?: ExtraInputs;
   /** Allowed max abs difference on the probe, relative to max(1, max|y_wasm|). Default 1e-3. */
   verifyTolerance?: number;
 }
@@ -47,6 +49,9 @@ export interface BackendAttempt {
   provider: Backend;
   reason: string;
 }
+
+/** Inputs of a graph besides the main one, by name (a self-referenced graph's `s_ref` `[N, 66]`). */
+export type ExtraInputs = Readonly<Record<string, { data: Float32Array; dims: readonly number[] }>>;
 
 /** Output of one run: data `[N, T, C]` row-major and its dims. */
 export interface RunOutput {
@@ -61,13 +66,16 @@ export interface ModelSession {
   /** Providers tried before this one, with the reason each was not used. */
   readonly fallbacks: BackendAttempt[];
   readonly inputName: string;
+  /** Every input the graph takes (the main one and, for a self-referenced graph, `s_ref`). */
+  readonly inputNames?: readonly string[];
   readonly outputName: string;
   /**
    * Run the graph on one input. Calls are serialised (one run at a time per session).
    * @param input `[N, L, C_in]` float32, row-major.
    * @param dims `[N, L, C_in]`.
+   * @param extra the graph's other inputs, by name.
    */
-  run(input: Float32Array, dims: readonly number[]): Promise<RunOutput>;
+  run(input: Float32Array, dims: readonly number[], extra?: ExtraInputs): Promise<RunOutput>;
   /** Free the session. */
   release(): Promise<void>;
 }
@@ -175,7 +183,7 @@ function probeInput(dims: readonly number[]): Float32Array {
 export async function chooseSession(
   providers: readonly Backend[],
   deps: ChooseDeps,
-  verify?: { dims: readonly number[]; tolerance: number },
+  verify?: { dims: readonly number[]; tolerance: number; extra?: ExtraInputs },
 ): Promise<ModelSession> {
   if (providers.length === 0) throw new BackendError([]);
   const attempts: BackendAttempt[] = [];
@@ -208,9 +216,9 @@ export async function chooseSession(
       const x = probeInput(verify.dims);
       let reason: string | null = null;
       try {
-        const b = await reference.run(x, verify.dims);
+        const b = await reference.run(x, verify.dims, verify.extra);
         try {
-          const a = await session.run(x, verify.dims);
+          const a = await session.run(x, verify.dims, verify.extra);
           let maxDiff = a.data.length === b.data.length ? 0 : Infinity, maxRef = 1;
           for (let i = 0; i < b.data.length && maxDiff < Infinity; i++) {
             maxDiff = Math.max(maxDiff, Math.abs(a.data[i] - b.data[i]));
@@ -265,7 +273,7 @@ export async function createSession(model: Uint8Array, options: SessionOptions =
     },
   };
   const verify = options.verifyWebGpu !== false && options.probeDims
-    ? { dims: options.probeDims, tolerance: options.verifyTolerance ?? 1e-3 }
+    ? { dims: options.probeDims, tolerance: options.verifyTolerance ?? 1e-3, extra: options.probeExtra }
     : undefined;
   return chooseSession(providers, deps, verify);
 }
@@ -283,13 +291,15 @@ function wrapSession(
   }
   let queue: Promise<unknown> = Promise.resolve();
   let released = false;
-  const runOnce = async (input: Float32Array, dims: readonly number[]): Promise<RunOutput> => {
+  const runOnce = async (input: Float32Array, dims: readonly number[], extra?: ExtraInputs): Promise<RunOutput> => {
     if (released) throw new Error('the session has been released');
     const tensor = new ort.Tensor('float32', input, dims);
+    const feeds: Record<string, InstanceType<Ort['Tensor']>> = { [inputName]: tensor };
+    for (const [name, v] of Object.entries(extra ?? {})) feeds[name] = new ort.Tensor('float32', v.data, v.dims);
     try {
       // A failed run reaches the caller as an exception carrying the same text; onnxruntime's own log line
       // would be a second, raw copy on the console (stderr under Node): log fatal errors only.
-      const result = await session.run({ [inputName]: tensor }, { logSeverityLevel: 4 });
+      const result = await session.run(feeds, { logSeverityLevel: 4 });
       const y = result[outputName];
       let data: Float32Array;
       if (y.location === 'cpu' || y.location === 'cpu-pinned') data = y.data as Float32Array;
@@ -297,16 +307,17 @@ function wrapSession(
       for (const name of Object.keys(result)) if (name !== outputName) result[name].dispose();
       return { data, dims: [...y.dims] };
     } finally {
-      tensor.dispose();
+      for (const t of Object.values(feeds)) t.dispose();
     }
   };
   return {
     backend,
     fallbacks,
     inputName,
+    inputNames: [...session.inputNames],
     outputName,
-    run(input, dims) {
-      const p = queue.then(() => runOnce(input, dims));
+    run(input, dims, extra) {
+      const p = queue.then(() => runOnce(input, dims, extra));
       queue = p.catch(() => undefined);
       return p;
     },

@@ -23,9 +23,10 @@
  * differs from a held pose. Memory is fixed: a ring of `receptiveField` feature frames (window engine) or the step
  * graph's state tensors, whatever the number of frames pushed.
  */
-import { FEATURE_JOINTS, INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, rootScale } from './features.js';
+import { FEATURE_JOINTS, INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, referenceOffsets, rootScale } from './features.js';
 import type { ModelBundle } from './bundle.js';
 import { configureOrt, createSession, loadOrt, type Backend, type ModelSession } from './session.js';
+import { checkGraphInputs, graphExtras } from './retargeter.js';
 import { copyRetarget } from '../retarget/copy.js';
 import type { Motion, Skeleton } from '../types.js';
 
@@ -151,10 +152,18 @@ interface Engine {
 type Ort = Awaited<ReturnType<typeof loadOrt>>;
 
 /** The step graph: one network frame per committed input frame; speculative frames for a short lookahead. */
-async function stepEngine(bundle: ModelBundle, lookahead: number): Promise<Engine> {
+async function stepEngine(bundle: ModelBundle, lookahead: number, reference: Float32Array): Promise<Engine> {
   const spec = bundle.meta.stream!;
   const ort: Ort = await loadOrt();
   const session = await ort.InferenceSession.create(bundle.streamOnnx!, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
+  const want = [spec.input, ...spec.states.map((s) => s.input), ...(spec.referenceInput ? [spec.referenceInput] : [])];
+  if (want.length !== session.inputNames.length || want.some((n) => !session.inputNames.includes(n))) {
+    await session.release();
+    throw new Error(`${bundle.streamLocation ?? spec.file}: the step graph takes inputs ${session.inputNames.join(', ')} but model.json "stream" ` +
+      `names ${want.join(', ')}; run python -m training export-stream again`);
+  }
+  // a self-referenced step graph: the reference target [1, 66], the same every frame
+  const ref = spec.referenceInput ? { [spec.referenceInput]: new ort.Tensor('float32', reference, [1, reference.length]) } : {};
   const { padLeft, padRight } = bundle.meta;
   const rf = padLeft + padRight + 1;
   type State = Record<string, InstanceType<Ort['Tensor']>>;
@@ -165,7 +174,7 @@ async function stepEngine(bundle: ModelBundle, lookahead: number): Promise<Engin
   let last: Float32Array | null = null;
 
   const step = async (x: Float32Array, st: State): Promise<{ y: Float32Array; st: State }> => {
-    const feeds: State = { ...st, [spec.input]: new ort.Tensor('float32', x, [1, 1, x.length]) };
+    const feeds: State = { ...st, ...ref, [spec.input]: new ort.Tensor('float32', x, [1, 1, x.length]) };
     const r = await session.run(feeds, outNames);
     const next: State = {};
     for (const s of spec.states) next[s.input] = r[s.output] as InstanceType<Ort['Tensor']>;
@@ -209,13 +218,21 @@ async function stepEngine(bundle: ModelBundle, lookahead: number): Promise<Engin
 }
 
 /** The full graph on one window of receptiveField frames per output frame (a ring of the last rf frames). */
-async function windowEngine(bundle: ModelBundle, lookahead: number, numThreads?: number, wasmPaths?: string | Record<string, string>): Promise<Engine> {
+async function windowEngine(bundle: ModelBundle, lookahead: number, reference: Float32Array, numThreads?: number,
+  wasmPaths?: string | Record<string, string>): Promise<Engine> {
   const { padLeft, padRight } = bundle.meta;
   const rf = padLeft + padRight + 1;
   const C = INPUT_CHANNELS;
   const session: ModelSession = await createSession(bundle.onnx, {
     executionProviders: ['wasm'], numThreads, wasmPaths, inputName: bundle.meta.onnx.input, outputName: bundle.meta.onnx.output,
   });
+  try {
+    checkGraphInputs(session.inputNames, bundle);
+  } catch (e) {
+    await session.release();
+    throw e;
+  }
+  const extra = graphExtras(bundle, reference);
   const ring = new Float32Array(rf * C);
   const win = new Float32Array(rf * C);
   const run = async (f: number, end: number): Promise<Float32Array> => {
@@ -224,7 +241,7 @@ async function windowEngine(bundle: ModelBundle, lookahead: number, numThreads?:
       const g = Math.min(end, Math.max(0, f - padLeft + i)) % rf;
       win.set(ring.subarray(g * C, (g + 1) * C), i * C);
     }
-    const y = await session.run(win, [1, rf, C]);
+    const y = await session.run(win, [1, rf, C], extra);
     return y.data.slice(0, OUTPUT_CHANNELS);
   };
   return {
@@ -270,7 +287,9 @@ export async function createStreamRetargeter(options: StreamRetargeterOptions): 
   }
   await configureOrt({ numThreads: options.numThreads, wasmPaths: options.wasmPaths });
   const codec = new FrameCodec(bundle, source, target);
-  const eng = engine === 'step' ? await stepEngine(bundle, lookahead) : await windowEngine(bundle, lookahead, options.numThreads, options.wasmPaths);
+  const reference = referenceOffsets(source, target, meta.rootNormalisation); // used by a self-referenced graph only
+  const eng = engine === 'step' ? await stepEngine(bundle, lookahead, reference)
+    : await windowEngine(bundle, lookahead, reference, options.numThreads, options.wasmPaths);
   return wrap(engine, lookahead, engine === 'step' ? 1 + meta.padRight - lookahead : meta.padLeft + meta.padRight + 1, {
     encode: (f) => codec.encode(f),
     decode: (y, i) => codec.decode(y, i),
