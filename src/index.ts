@@ -97,6 +97,7 @@ export { PENETRATION_PAIRS, HAND_CONTACT_PAIRS, capsuleRadii, capsuleSegments } 
 export {
   penetrationDepths, penetrationMetrics, handContactMetrics, type PenetrationMetrics, type HandContactMetrics,
 } from './metrics/self-contact.js';
+export { SIDE_BIAS_LIMBS, boneDirectionAngles, type BoneDirectionAngles, type LimbAngle } from './metrics/bone-direction.js';
 
 // Characters: skinned glTF / GLB / VRM as targets, and the retargeted animation written back.
 export { GltfError, readGltf, writeGlb, isGlb, type GltfDocument, type GltfJson } from './gltf/container.js';

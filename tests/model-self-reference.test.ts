@@ -33,6 +33,13 @@ function clip30(file: string, n = FRAMES): Motion {
   return { skeleton: at30.skeleton, fps: 30, frameCount: F, rotations: at30.rotations.slice(0, F * J * 4), rootPositions: at30.rootPositions.slice(0, F * 3) };
 }
 
+/** The first 8 s of a registry clip at its own frame rate (120 fps CMU, 24 fps Rigify, 100 fps Boxing_Toes...). */
+function clipNative(file: string, seconds = 8): Motion {
+  const c = importBvh(readFileSync(dataFile(file), 'utf8')).clip;
+  const F = Math.min(c.frameCount, Math.round(seconds * c.fps));
+  return { skeleton: c.skeleton, fps: c.fps, frameCount: F, rotations: c.rotations.slice(0, F * J * 4), rootPositions: c.rootPositions.slice(0, F * 3) };
+}
+
 /** The exact answer onto the source scaled by k: the source's rotations, the root scaled about (x0, 0, z0). */
 function exactScaled(m: Motion, k: number): Float32Array {
   const r = m.rootPositions, root = new Float32Array(r.length);
@@ -81,7 +88,7 @@ describe('a self-referenced model with random weights (tests/fixtures/tiny-selfr
   for (const file of REAL_BVH_FILES) {
     it(`${file}: onto itself and onto itself x 0.8 and x 1.25 it gives the (scaled) source, and the cycle returns it`, async () => {
       const r = await tiny();
-      const m = clip30(file);
+      const m = clipNative(file); // at its own rate: the correction, not the motion, is resampled (correction.ts)
       for (const k of [1, 0.8, 1.25]) {
         const target = scaled(m.skeleton, k);
         const out = (await r.retarget(m, target)).motion;
@@ -93,6 +100,20 @@ describe('a self-referenced model with random weights (tests/fixtures/tiny-selfr
       }
     });
   }
+
+  it('at another frame rate the output is the network\'s at the model frames (the correction is resampled, not lost)', async () => {
+    const m30 = clip30('test.bvh', 90);
+    const m60 = resampleMotion(m30, 60, 179); // 60 fps: frame 2k is model frame k
+    const other = { ...m30.skeleton, offsets: m30.skeleton.offsets.map((v, i) => (i >= 45 && i < 54 ? v * 0.8 : v * 1.1)) };
+    const a = (await (await tiny()).retarget(m30, other)).motion;
+    const b = (await (await tiny()).retarget(m60, other)).motion;
+    expect(b.frameCount).toBe(179);
+    const pa = motionPositions(a), pb = motionPositions(b);
+    let worst = 0;
+    for (let k = 0; k < 90; k++) for (let i = 0; i < J * 3; i++) worst = Math.max(worst, Math.abs(pb[(2 * k) * J * 3 + i] - pa[k * J * 3 + i]));
+    expect(worst).toBeLessThan(1e-3);
+    expect(rmsError(pa, motionPositions(copyRetarget(m30, other)), height(other))).toBeGreaterThan(1e-3); // and it is not the copy
+  });
 
   it('a clip shorter than the receptive field (40 frames) gives the copy onto itself too', async () => {
     const m = clip30('test.bvh', 40);

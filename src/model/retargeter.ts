@@ -3,7 +3,8 @@
  *
  * `retarget(source, target)`: resample the canonical source clip to the model fps, build the input features
  * for the target skeleton, normalise, run windowed inference, decode, and resample back to the source fps
- * and exact source frame count.
+ * and exact source frame count (a self-referenced model: its correction of the copy is resampled and applied
+ * to the source at its own rate, src/model/correction.ts).
  */
 import { resampleMotion } from '../retarget/resample.js';
 import type { Motion, Skeleton } from '../types.js';
@@ -11,6 +12,7 @@ import { BundleError, type ModelBundle, type ModelMeta } from './bundle.js';
 import { MAX_BVH_FRAMES } from '../bvh/parse.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures, referenceOffsets } from './features.js';
 import { abortError, runWindowed } from './infer.js';
+import { correctionAtSourceRate } from './correction.js';
 import {
   BackendError, createSession, type Backend, type BackendAttempt, type ExtraInputs, type ModelSession, type SessionOptions,
 } from './session.js';
@@ -214,9 +216,12 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
         extra: graphExtras(bundle, referenceOffsets(atModelFps.skeleton, target, meta.rootNormalisation)),
       });
       const decoded = decodeOutput(y, target, origin, meta.fps, meta.rootNormalisation);
+      // A self-referenced model's output is a correction of the copy: carried to the source's rate as one
+      // (correction.ts), so that where it is zero the result is the source's own copy, at any frame rate.
       const motion = decoded.fps === source.fps && decoded.frameCount === source.frameCount
         ? decoded
-        : resampleMotion(decoded, source.fps, source.frameCount);
+        : meta.selfReference ? correctionAtSourceRate(source, atModelFps, decoded, target, meta.rootNormalisation)
+          : resampleMotion(decoded, source.fps, source.frameCount);
       return { motion, backend: live.backend, ms: now() - t0 };
     },
     async dispose(): Promise<void> {

@@ -20,6 +20,7 @@ import {
   BELOW_FLOOR_TOLERANCE_CM, CANONICAL_JOINTS, CONTACT_HEIGHT, CONTACT_SPEED, FLOOR_PERCENTILE, SHORT_MIN_TAIL, SHORT_WINDOW,
   UNIFORM_SCALES, HAND_CONTACT, contactMetrics, copyRetarget, footContacts, footSkate, handContactMetrics, height, hipHeight,
   kneePop, motionPositions, mseHLong, mseHShort, penetrationMetrics, rmsError, smoothnessRatio, type Motion, type Skeleton,
+  CANONICAL_PARENTS, boneDirectionAngles,
 } from '../../src/index.js';
 
 export const J = CANONICAL_JOINTS.length;
@@ -126,6 +127,18 @@ export interface PairMetrics {
   hand_contact_frames: number;
   /** MSE_h of the pose alone (every frame's root moved onto the reference's; see {@link perJointPoseMseH}). */
   mse_h_pose: number;
+  /**
+   * Side bias (src/metrics/bone-direction.ts): angle between the output's and the source's global limb bone
+   * directions, degrees, mean (and _max) over frames and the limb's bones; the copy gives 0.
+   */
+  bone_dir_left_arm_deg: number;
+  bone_dir_left_arm_max_deg: number;
+  bone_dir_right_arm_deg: number;
+  bone_dir_right_arm_max_deg: number;
+  bone_dir_left_leg_deg: number;
+  bone_dir_left_leg_max_deg: number;
+  bone_dir_right_leg_deg: number;
+  bone_dir_right_leg_max_deg: number;
   /** Per-joint MSE_h (long) in canonical joint order. */
   per_joint_mse_h: number[];
   /** Per-joint pose error (root removed per frame), canonical order. */
@@ -186,6 +199,7 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
   const pop = kneePop(out);
   const pen = penetrationMetrics(out, H);
   const hand = handContactMetrics(out, H, ctx.targetHipHeight, ctx.sourcePositions, ctx.sourceHeight, ctx.sourceHipHeight);
+  const dir = boneDirectionAngles(out, ctx.sourcePositions, CANONICAL_PARENTS);
   return {
     mse_h_short: mseHShort(out, ctx.refPositions, J, H),
     mse_h_long: mseHLong(out, ctx.refPositions, J, H),
@@ -211,6 +225,14 @@ export function pairMetrics(ctx: PairContext, out: Float32Array, cyclePositions:
     hand_contact_err: hand.error,
     hand_contact_frames: hand.contactFrames,
     mse_h_pose: pose.reduce((a, b) => a + b, 0) / pose.length,
+    bone_dir_left_arm_deg: dir.leftArm.meanDeg,
+    bone_dir_left_arm_max_deg: dir.leftArm.maxDeg,
+    bone_dir_right_arm_deg: dir.rightArm.meanDeg,
+    bone_dir_right_arm_max_deg: dir.rightArm.maxDeg,
+    bone_dir_left_leg_deg: dir.leftLeg.meanDeg,
+    bone_dir_left_leg_max_deg: dir.leftLeg.maxDeg,
+    bone_dir_right_leg_deg: dir.rightLeg.meanDeg,
+    bone_dir_right_leg_max_deg: dir.rightLeg.maxDeg,
     per_joint_mse_h: perJointMseH(out, ctx.refPositions, H),
     per_joint_pose_mse_h: pose,
   };
@@ -268,6 +290,11 @@ export interface MethodSummary {
   hand_contact_frames: number;
   /** MSE_h of the pose alone (root removed per frame), mean over the target rows. */
   mse_h_pose: number | null;
+  /**
+   * Side bias: bone-direction angles (degrees) per limb and side, onto the source's own proportions (`uniform`, the
+   * uniform-scale rows) and onto the other targets (`targets`); means of the rows' means, largest of their maxima.
+   */
+  bone_direction: Record<'uniform' | 'targets', BoneDirectionSummary>;
   /** Rows (pairs) averaged, and the per-joint errors averaged over them (by joint name). */
   pairs: number;
   uniform_pairs: number;
@@ -276,6 +303,17 @@ export interface MethodSummary {
   /** Total retarget time over all rows, ms, and frames retargeted. */
   ms: number;
   frames: number;
+}
+
+/** {@link MethodSummary.bone_direction} of one group of rows. */
+export type BoneDirectionSummary = Record<'left_arm' | 'right_arm' | 'left_leg' | 'right_leg', { mean_deg: number | null; max_deg: number | null }>;
+
+function boneDirectionSummary(rows: ClipRow[]): BoneDirectionSummary {
+  const limb = (k: 'left_arm' | 'right_arm' | 'left_leg' | 'right_leg') => ({
+    mean_deg: meanOf(rows.map((r) => r[`bone_dir_${k}_deg`])),
+    max_deg: maxOf(rows.map((r) => r[`bone_dir_${k}_max_deg`])),
+  });
+  return { left_arm: limb('left_arm'), right_arm: limb('right_arm'), left_leg: limb('left_leg'), right_leg: limb('right_leg') };
 }
 
 /** Mean of the finite numbers (null when none). */
@@ -329,6 +367,7 @@ export function summariseMethods(rows: ClipRow[], methods: readonly string[]): R
       hand_contact_err: meanOf(tgt.map((r) => r.hand_contact_err)),
       hand_contact_frames: tgt.reduce((a, r) => a + r.hand_contact_frames, 0),
       mse_h_pose: meanOf(tgt.map((r) => r.mse_h_pose)),
+      bone_direction: { uniform: boneDirectionSummary(uni), targets: boneDirectionSummary(tgt) },
       pairs: tgt.length,
       uniform_pairs: uni.length,
       per_joint_mse_h: pj,
@@ -387,6 +426,7 @@ export function definitions(): Record<string, string | number> {
     knee_pop_deg: 'largest frame-to-frame change of either knee angle (thigh vs shin), degrees; _source_deg: the same of the source; _ratio: output / source (_max: largest over rows)',
     self_penetration_cm: 'capsules on the canonical bones (contract/protocol.json evaluation.selfContact: segment from -> to, radius x H(target)); per frame the deepest max(0, r1 + r2 - segment distance) over the tested pairs (a limb against each body capsule and the other side\'s limbs, never neighbours), mean over frames, cm; _max_cm the largest frame (methods.*: the largest row); _frac the fraction of frames with any overlap; _source_cm the source\'s own on its skeleton; _pair the capsule pair of the deepest frame',
     hand_contact_err: `over the (frame, pair)s where the source's hand capsule is within ${HAND_CONTACT} H(source) of the other hand or a body capsule (surface gap), the mean |g_out / hipHeight(target) - g_src / hipHeight(source)| of the signed surface gaps g = segment distance - r1 - r2 (each character's radii x its own H), hip heights; null when the source has none; _frames: frames with a source hand contact`,
+    bone_direction: 'side bias: per frame and limb bone (arm: Shoulder->Arm, Arm->ForeArm, ForeArm->Hand; leg: UpLeg->Leg, Leg->Foot, Foot->ToeBase), the angle between the output\'s and the source\'s global bone directions, degrees; bone_dir_<side>_<limb>_deg the mean over frames and bones, _max_deg the largest; methods.*.bone_direction.uniform over the uniform-scale rows (the source\'s own proportions), .targets over the other targets; the copy gives 0',
     averages: 'methods.*: means over the target rows (uniform rows only for uniform_scale_err); foot skate over rows with contact frames',
     short_window: SHORT_WINDOW,
   };

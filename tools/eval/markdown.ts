@@ -37,6 +37,16 @@ export function markdownTables(report: {
     const s = report.methods[m];
     lines.push(`| ${m} | ${fmt(s.self_penetration_cm)} / ${fmt(s.self_penetration_max_cm)} (${fmt(s.self_penetration_source_cm)}) | ${fmt(s.self_penetration_frac)} | ${fmt(s.hand_contact_err)} | ${s.hand_contact_frames} |`);
   }
+  lines.push('', '| method | rows | left arm deg mean / max | right arm deg mean / max | left leg deg mean / max | right leg deg mean / max |');
+  lines.push('|---|---|---|---|---|---|');
+  for (const m of methods) {
+    for (const g of ['uniform', 'targets'] as const) {
+      const d = report.methods[m].bone_direction?.[g];
+      if (!d) continue;
+      const cell = (k: keyof typeof d) => `${fmt(d[k].mean_deg)} / ${fmt(d[k].max_deg)}`;
+      lines.push(`| ${m} | ${g === 'uniform' ? 'source proportions (uniform scale)' : 'other targets'} | ${cell('left_arm')} | ${cell('right_arm')} | ${cell('left_leg')} | ${cell('right_leg')} |`);
+    }
+  }
   const table = (key: 'target' | 'file', title: string) => {
     const by = summariseBy(report.clips, key, methods);
     lines.push('', `| ${title} | ${methods.map((m) => `${m} MSE_h short / long`).join(' | ')} | ${methods.map((m) => `${m} skate`).join(' | ')} |`);
@@ -64,6 +74,6 @@ export function markdownTables(report: {
     lines.push('', 'skipped:');
     for (const s of report.skipped) lines.push(`- ${s.file}${s.target ? ` -> ${s.target}` : ''}${s.method ? ` (${s.method})` : ''}: ${s.reason}`);
   }
-  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source; self-penetration: the deepest capsule overlap per frame (cm; the source\'s own in brackets); hand-contact err: |gap / hip height| error (capsule surface gaps, hip heights) over the source\'s hand contacts.');
+  lines.push('', 'MSE_h in cm against the copy reference (copy = 0 by definition; pose = every frame\'s root moved onto the copy\'s, so root drift is left out); foot skate in cm/s over the source\'s contact frames (the source\'s own skate in brackets); uniform-scale and cycle errors are RMS / H; smoothness 1 = as smooth as the source; self-penetration: the deepest capsule overlap per frame (cm; the source\'s own in brackets); hand-contact err: |gap / hip height| error (capsule surface gaps, hip heights) over the source\'s hand contacts; limb bone directions: the angle to the source\'s global bone directions (side bias; the copy gives 0).');
   return lines.join('\n');
 }
