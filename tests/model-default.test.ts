@@ -1,6 +1,8 @@
 /**
  * The shipped default model (public/models/default): its ONNX graph under onnxruntime-web (WASM, Node) equals
- * the stored torch output on a fixed input, and it retargets a real clip end to end.
+ * the stored output on a fixed input (parity.json: onnxruntime on the self-referenced graph, which
+ * `python -m training self-reference` built from the torch-checked plain graph), and it retargets a real clip end
+ * to end.
  */
 import { describe, expect, it } from 'vitest';
 import { readFileSync } from 'node:fs';
@@ -23,12 +25,22 @@ function parityInput(): Float32Array {
   return x;
 }
 
+/** The self-referenced graph's parity reference input (training/selfref_graph.py `parity_reference`), cm. */
+function parityReference(): Float32Array {
+  const [N, C] = parity.referenceShape;
+  const s = new Float32Array(N * C);
+  for (let n = 0; n < N; n++) for (let c = 0; c < C; c++) s[n * C + c] = 12 * Math.sin(0.7 * c + 0.3 * n + 0.1);
+  return s;
+}
+
 describe('the shipped default model', () => {
-  it('equals the stored torch output on a fixed input (onnxruntime-web WASM)', async () => {
+  it('equals the stored reference output on a fixed input (onnxruntime-web WASM)', async () => {
     const bundle = await loadBundle(DIR);
     expect(bundle.meta.name).toBe('default');
+    expect(bundle.meta.selfReference).toBe(true); // issue 19: exact onto the source's own proportions
     const session = await createSession(bundle.onnx, { executionProviders: ['wasm'] });
-    const y = await session.run(parityInput(), parity.inputShape);
+    const ref = bundle.meta.onnx.referenceInput!;
+    const y = await session.run(parityInput(), parity.inputShape, { [ref]: { data: parityReference(), dims: parity.referenceShape } });
     expect(y.dims).toEqual(parity.outputShape);
     const scale = Math.max(1, ...parity.output.map(Math.abs));
     let worst = 0;
