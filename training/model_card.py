@@ -158,6 +158,11 @@ def build_model_card(meta: dict, log: dict, metrics: dict | None, has_curve: boo
         f"- ONNX: input `x` {meta['onnx']['inputShape']} float32 (normalised with model.json's mean/std, edge-padded), "
         f"output `y` {meta['onnx']['outputShape']}, opset {meta['onnx']['opset']}; onnxruntime vs torch max abs "
         f"difference {meta['onnx']['parityMaxAbsDiff']:.2g} at export",
+        *([f"- self-referenced (model.json `selfReference`, docs/ARCHITECTURE.md \"Self reference\"): second input "
+           f"`{meta['onnx'].get('referenceInput', 's_ref')}` {meta['onnx'].get('referenceShape')} cm, the reference "
+           "target; output = copy + D(x) - D(x_ref), the copy exactly onto the source's proportions; onnxruntime vs "
+           f"torch {meta['onnx'].get('selfReferenceParityMaxAbsDiff', float('nan')):.2g}"]
+          if meta.get("selfReference") else []),
         f"- input normalisation: every std floored at {meta['normalisation']['stdFloor']['fraction']:g} x {meta['normalisation']['stdFloor']['of']}; "
         f"normalised {', '.join(meta['normalisation']['clip']['blocks'])} clamped to +-{meta['normalisation']['clip']['limit']:g} "
         "(training/normalisation.py)",

@@ -81,6 +81,7 @@ def test_export_of_a_self_referenced_checkpoint(tmp_path):
     meta = json.loads((d / "model.json").read_text())
     assert meta["selfReference"] is True and meta["onnx"]["referenceInput"] == "s_ref"
     assert meta["onnx"]["referenceShape"] == ["N", 66]
+    assert "- self-referenced" in (d / "MODEL_CARD.md").read_text()
     assert _compare_to_torch(d, ckpt) < 1e-5
     parity = json.loads((d / "parity.json").read_text())
     assert parity["referenceShape"] == [1, 66]
