@@ -40,6 +40,8 @@ import {
 } from '../../src/index.js';
 // The one internal stage the benchmark times on its own: the windowed session without features and decoding.
 import { runWindowed } from '../../src/model/infer.js';
+import { referenceOffsets } from '../../src/model/features.js';
+import { graphExtras } from '../../src/model/retargeter.js';
 import { avatarFiles, AVATAR_DIR } from '../../tests/helpers/characters.js';
 import { generateClip } from '../../tests/helpers/data.js';
 
@@ -122,18 +124,21 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     await time(() => retargeter.retarget(clip, target, { windowSize: window }));
     // The windowed session runs alone, on the same normalised features (what native onnxruntime gets too).
     const session = await createSession(bundle.onnx, { executionProviders: ['wasm'], inputName: bundle.meta.onnx.input, outputName: bundle.meta.onnx.output });
-    const { features } = buildInputFeatures(clip, target.offsets);
+    const { features } = buildInputFeatures(clip, target.offsets, bundle.meta.rootNormalisation);
     normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
+    const reference = referenceOffsets(clip.skeleton, target, bundle.meta.rootNormalisation); // a self-referenced graph's s_ref
+    const extra = graphExtras(bundle, reference);
     const sessionMs: number[] = [];
     let y: Float32Array | null = null;
     for (let r = -1; r < runs; r++) {
       const t1 = performance.now();
-      y = await runWindowed(session, features, clip.frameCount, { pad: bundle.meta.pad, windowSize: window });
+      y = await runWindowed(session, features, clip.frameCount, { pad: bundle.meta.pad, windowSize: window, extra });
       if (r >= 0) sessionMs.push(performance.now() - t1);
     }
     if (dump) {
       writeFileSync(join(dump, `x_${frames}.f32`), Buffer.from(features.buffer, features.byteOffset, features.byteLength));
       writeFileSync(join(dump, `y_${frames}.f32`), Buffer.from(y!.buffer, y!.byteOffset, y!.byteLength));
+      writeFileSync(join(dump, `s_ref_${frames}.f32`), Buffer.from(reference.buffer, reference.byteOffset, reference.byteLength));
     }
     const out = result({ sessionMs, sessionCreateMs, backend: retargeter.backend });
     out.rssBeforeMB = rssBefore;

@@ -4,7 +4,8 @@
         --runs 3 --window 512 [--json OUT]
 
 - native onnxruntime (CPUExecutionProvider) on the same model.onnx and the same input the WASM path got:
-  ``<inputs>/x_<T>.f32`` holds the normalised features ``[T, C]`` float32 that bench.ts fed to onnxruntime-web;
+  ``<inputs>/x_<T>.f32`` holds the normalised features ``[T, C]`` float32 that bench.ts fed to onnxruntime-web
+  (and ``s_ref_<T>.f32``, ``[66]`` cm, the second input of a self-referenced graph);
   they are edge-padded and cut into the same windows of ``--window`` output frames with ``pad`` frames of context
   per side (the library's runWindowed), and the output is compared with the WASM output ``y_<T>.f32`` when there;
 - the model's FLOPs per output frame from the ONNX graph (2 x MACs of Conv, MatMul and Gemm; element-wise ops
@@ -107,8 +108,12 @@ def run_native(model: Path, meta: dict, inputs: Path, sizes: list[int], threads:
             windows = [(a, min(a + window, T)) for a in range(0, T, window)]
             chunks = [np.ascontiguousarray(xp[a : b + 2 * pad][None]) for a, b in windows]
 
-            def once(sess=sess, chunks=chunks):  # bind this iteration's session and inputs
-                return np.concatenate([sess.run([name_out], {name_in: c})[0][0] for c in chunks], 0)
+            extra = {}
+            if meta.get("selfReference"):  # the self-referenced graph's second input, as bench.ts fed it
+                extra = {meta["onnx"]["referenceInput"]: np.fromfile(inputs / f"s_ref_{T}.f32", dtype=np.float32)[None]}
+
+            def once(sess=sess, chunks=chunks, extra=extra):  # bind this iteration's session and inputs
+                return np.concatenate([sess.run([name_out], {name_in: c, **extra})[0][0] for c in chunks], 0)
 
             y = once()  # warm-up
             times = []
