@@ -71,11 +71,11 @@ export {
   type StreamState, type TrainingDataEntry,
 } from './model/bundle.js';
 export {
-  INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, type InputFeatures,
+  INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, referenceOffsets, type InputFeatures,
 } from './model/features.js';
 export {
   BackendError, createSession, defaultNumThreads, useOrt, webGpuAvailability,
-  type Backend, type BackendAttempt, type ModelSession, type RunOutput, type SessionOptions,
+  type Backend, type BackendAttempt, type ExtraInputs, type ModelSession, type RunOutput, type SessionOptions,
 } from './model/session.js';
 export { DEFAULT_WINDOW_SIZE } from './model/infer.js';
 export {
@@ -98,6 +98,7 @@ export { PENETRATION_PAIRS, HAND_CONTACT_PAIRS, capsuleRadii, capsuleSegments } 
 export {
   penetrationDepths, penetrationMetrics, handContactMetrics, type PenetrationMetrics, type HandContactMetrics,
 } from './metrics/self-contact.js';
+export { SIDE_BIAS_LIMBS, boneDirectionAngles, type BoneDirectionAngles, type LimbAngle } from './metrics/bone-direction.js';
 
 // Characters: skinned glTF / GLB / VRM as targets, and the retargeted animation written back.
 export { GltfError, readGltf, writeGlb, isGlb, type GltfDocument, type GltfJson } from './gltf/container.js';
