@@ -7,7 +7,7 @@ import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import expected from './fixtures/tiny-model/expected.json' with { type: 'json' };
 import { loadBundle, type ModelBundle } from '../src/model/bundle.js';
-import { runWindowed } from '../src/model/infer.js';
+import { DEFAULT_WINDOW_SIZE, runWindowed } from '../src/model/infer.js';
 import { createSession, type ModelSession } from '../src/model/session.js';
 
 const FIXTURE = fileURLToPath(new URL('./fixtures/tiny-model', import.meta.url));
@@ -137,6 +137,16 @@ describe('runWindowed', () => {
     await expect(runWindowed(session, features(10), 10, { pad: 39 })).rejects.toThrow(/is pad=39 right/);
   });
 
+  it('gives the same float32 values for every window of 512 frames or more (the default included)', async () => {
+    // DEFAULT_WINDOW_SIZE was raised from 512 for speed on the promise that the output does not change.
+    const T = 5000, x = features(T, 3);
+    const ref = await runWindowed(session, x, T, { pad: PAD, windowSize: 512 });
+    for (const W of [DEFAULT_WINDOW_SIZE, 1000, 4096, T]) {
+      const y = await runWindowed(session, x, T, { pad: PAD, windowSize: W });
+      expect(Buffer.from(y.buffer).equals(Buffer.from(ref.buffer)), `window ${W}`).toBe(true);
+    }
+    expect(DEFAULT_WINDOW_SIZE).toBeGreaterThanOrEqual(512);
+  });
   it('runs a 100,000-frame clip with memory bounded by the window size', async () => {
     const T = 100_000;
     const x = new Float32Array(T * C);

@@ -129,6 +129,32 @@ describe('Euler round trip, all six orders', () => {
 });
 
 describe('slerp', () => {
+  it('qslerpAt equals its Math.hypot formula bit for bit (it normalises with hypot4)', () => {
+    const ref = (a: number[], b: number[], t: number): number[] => {
+      let [bw, bx, by, bz] = b;
+      const [aw, ax, ay, az] = a;
+      let d = aw * bw + ax * bx + ay * by + az * bz;
+      if (d < 0) { d = -d; bw = -bw; bx = -bx; by = -by; bz = -bz; }
+      let s0: number, s1: number;
+      if (d > 0.9995) { s0 = 1 - t; s1 = t; } else {
+        const th = Math.acos(Math.min(1, d)), sn = Math.sin(th);
+        s0 = Math.sin((1 - t) * th) / sn; s1 = Math.sin(t * th) / sn;
+      }
+      const w = s0 * aw + s1 * bw, x = s0 * ax + s1 * bx, y = s0 * ay + s1 * by, z = s0 * az + s1 * bz;
+      const n = Math.hypot(w, x, y, z) || 1;
+      return [w / n, x / n, y / n, z / n];
+    };
+    let seed = 7;
+    const r = () => ((seed = (seed * 16807) % 2147483647) / 2147483647) * 2 - 1;
+    const out = new Float64Array(4);
+    for (let i = 0; i < 20000; i++) {
+      const a = [r(), r(), r(), r()], b = i % 3 ? [a[0] + 1e-3 * r(), a[1], a[2], a[3]] : [r(), r(), r(), r()], t = (r() + 1) / 2;
+      if (i % 997 === 0) a.fill(0);
+      qslerpAt(out, 0, a, 0, b, 0, t);
+      const e = ref(a, b, t);
+      for (let c = 0; c < 4; c++) if (!Object.is(out[c], e[c])) throw new Error(`case ${i}: ${[...out]} vs ${e}`);
+    }
+  });
   const a = qfromAxisAngle([0, 1, 0], 0.3);
   const b = qfromAxisAngle([0, 1, 0], 1.9);
   const out = new Float64Array(4);

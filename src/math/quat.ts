@@ -122,7 +122,7 @@ export function qslerpAt(out: OutArray, o: number, a: InArray, ia: number, b: In
     s1 = Math.sin(t * th) / sn;
   }
   const w = s0 * aw + s1 * bw, x = s0 * ax + s1 * bx, y = s0 * ay + s1 * by, z = s0 * az + s1 * bz;
-  const n = Math.hypot(w, x, y, z) || 1;
+  const n = hypot4(w, x, y, z) || 1; // = Math.hypot, inlinable (src/math/hypot.ts)
   out[o] = w / n; out[o + 1] = x / n; out[o + 2] = y / n; out[o + 3] = z / n;
 }
 

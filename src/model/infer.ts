@@ -17,7 +17,7 @@ export interface WindowedOptions {
   padLeft?: number;
   /** Context frames after each output frame when they differ from `pad` (model.json `padRight`; 0 for a causal model). */
   padRight?: number;
-  /** Output frames per window (default 512). */
+  /** Output frames per window (default {@link DEFAULT_WINDOW_SIZE}, 2048). */
   windowSize?: number;
   /** Called after each window with the number of output frames done so far and the total T. */
   onProgress?: (doneFrames: number, totalFrames: number) => void;
@@ -25,8 +25,14 @@ export interface WindowedOptions {
   signal?: AbortSignal;
 }
 
-/** Default number of output frames per window. */
-export const DEFAULT_WINDOW_SIZE = 512;
+/**
+ * Default number of output frames per window. 2048 rather than 512: the context frames each window computes
+ * again fall from 14 % to 4 % of the work and onnxruntime's convolutions get longer rows, so a long clip runs
+ * about 15 % faster on one WASM thread (docs/PERFORMANCE.md, "Window size"), with bit-identical output (windows
+ * of 512 frames or more give the same float32 values; tests/model-infer.test.ts). Working memory stays about
+ * 2 MB per activation.
+ */
+export const DEFAULT_WINDOW_SIZE = 2048;
 
 /**
  * An AbortError: `DOMException('Aborted', 'AbortError')` where DOMException exists, else an Error named

@@ -29,7 +29,7 @@ export interface RetargeterOptions {
 
 /** Options for one {@link Retargeter.retarget} call. */
 export interface RetargetOptions {
-  /** Output frames per inference window, at the model fps (default 512). */
+  /** Output frames per inference window, at the model fps (default `DEFAULT_WINDOW_SIZE`, 2048). */
   windowSize?: number;
   /** Progress in model-fps frames: called after each window with (done, total). */
   onProgress?: (doneFrames: number, totalFrames: number) => void;
