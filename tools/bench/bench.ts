@@ -2,8 +2,8 @@
  * `npm run bench`: is it fast? Throughput and peak memory of every stage, next to native onnxruntime and this
  * CPU's measured peak.
  *
- *   npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512]
- *                    [--out docs/PERFORMANCE.md] [--json bench.json] [--no-native]
+ *   npm run bench -- [--models all | --model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window N]
+ *                    [--out docs/PERFORMANCE.md] [--json bench.json] [--readme README.md] [--no-native] [--pause-training]
  *   npm run bench -- --stages [--frames 10000] [--runs 7]   (parse, canonicalise, export, GLB: before vs now)
  *
  * Stages, on a generated clip of a 22-joint rig (69 channels, 30 fps; tests/helpers/data.ts generateClip):
@@ -21,6 +21,8 @@
  *   character's GLB with the animation (addAnimationToGltf). `--character-only` runs just this and replaces
  *   the "Character target" section of --out, leaving the rest of the file as it is. `--clean-only` likewise runs
  *   the foot clean-up and 1-thread inference at --sizes and replaces the "Foot clean-up" section.
+ * `--models all` benchmarks every bundle of public/models (a folder with a model.json; a new one is picked up as
+ * it appears): the stages without a network once, inference, end to end and native onnxruntime for each.
  * Every (stage, size, threads) runs in its own Node process (`--worker`), so its peak RSS is its own; the times
  * are medians of --runs runs after warm-up calls that pass WARM_FRAMES frames (at least one call). Then tools/bench/bench_native.py runs native onnxruntime on the
  * same model and the same normalised input (checked against the WASM output), counts the model's FLOPs per frame
@@ -28,14 +30,14 @@
  * do. --out writes the markdown (docs/PERFORMANCE.md) with the machine and the command.
  */
 import { spawnSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { dirname, join, relative, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from 'node:util';
 import {
   addAnimationToGltf, buildInputFeatures, bvhToMotion, canonicalise, cleanFeet, copyRetarget, createRetargeter,
-  createSession, exportBvh, forwardKinematics, importBvh, loadBundle, normaliseFeatures, parseBvh, presetRig,
+  createSession, DEFAULT_WINDOW_SIZE, exportBvh, forwardKinematics, importBvh, importParsedBvh, loadBundle, normaliseFeatures, parseBvh, presetRig,
   rigFromGltf, sourceFootContacts,
 } from '../../src/index.js';
 // The one internal stage the benchmark times on its own: the windowed session without features and decoding.
@@ -64,6 +66,8 @@ interface WorkerResult {
   backend?: string;
   /** character only: medians of the parts (ms) and what was measured. */
   parts?: { rigMs: number; importMs: number; retargetMs: number; exportMs: number };
+  /** e2e only: medians of its parts (ms): parseBvh, importParsedBvh (units, mapping, canonical clip), retarget, exportBvh. */
+  e2eParts?: { parseMs: number; canonicaliseMs: number; networkMs: number; exportMs: number };
   character?: { file: string; bytes: number; joints: number; frames: number; glbBytes: number };
 }
 
@@ -122,13 +126,13 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     await time(() => retargeter.retarget(clip, target, { windowSize: window }));
     // The windowed session runs alone, on the same normalised features (what native onnxruntime gets too).
     const session = await createSession(bundle.onnx, { executionProviders: ['wasm'], inputName: bundle.meta.onnx.input, outputName: bundle.meta.onnx.output });
-    const { features } = buildInputFeatures(clip, target.offsets);
+    const { features } = buildInputFeatures(clip, target.offsets, bundle.meta.rootNormalisation);
     normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
     const sessionMs: number[] = [];
     let y: Float32Array | null = null;
     for (let r = -1; r < runs; r++) {
       const t1 = performance.now();
-      y = await runWindowed(session, features, clip.frameCount, { pad: bundle.meta.pad, windowSize: window });
+      y = await runWindowed(session, features, clip.frameCount, { pad: bundle.meta.pad, padLeft: bundle.meta.padLeft, padRight: bundle.meta.padRight, windowSize: window });
       if (r >= 0) sessionMs.push(performance.now() - t1);
     }
     if (dump) {
@@ -157,12 +161,25 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     const rig = presetRig('child');
     mark();
     const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'], numThreads: threads });
+    // The parts of every call; the medians are over the timed (last `runs`) calls.
+    const parse: number[] = [], canon: number[] = [], net: number[] = [], exp: number[] = [];
     await time(async () => {
-      const src = importBvh(text, { fileName: 'bench.bvh' });
+      const t0 = performance.now();
+      const bvh = parseBvh(text, { fileName: 'bench.bvh' });
+      const t1 = performance.now();
+      const src = importParsedBvh(bvh, { fileName: 'bench.bvh' });
+      const t2 = performance.now();
       const r = await retargeter.retarget(src.clip, rig.skeleton, { windowSize: window });
-      return exportBvh(r.motion, rig).length;
+      const t3 = performance.now();
+      const n = exportBvh(r.motion, rig).length;
+      parse.push(t1 - t0); canon.push(t2 - t1); net.push(t3 - t2); exp.push(performance.now() - t3);
+      return n;
     });
     await retargeter.dispose();
+    const last = (xs: number[]) => median(xs.slice(-runs));
+    const out = result({ e2eParts: { parseMs: last(parse), canonicaliseMs: last(canon), networkMs: last(net), exportMs: last(exp) } });
+    out.rssBeforeMB = rssBefore;
+    return out;
   }
   const out = result();
   out.rssBeforeMB = rssBefore;
@@ -201,14 +218,14 @@ async function characterWorker(file: string, runs: number, modelDir: string, win
 }
 
 /** The "Character target" section of the markdown. */
-function characterSection(w: WorkerResult | null, runs: number): string {
+function characterSection(w: WorkerResult | null, runs: number, window: number): string {
   const L = ['## Character target', ''];
   if (!w) {
     L.push('Not measured: no avatar in ../shared/characters/valid and no --character FILE.', '');
     return L.join('\n');
   }
   const c = w.character!, p = w.parts!;
-  L.push(`\`${c.file}\` (${(c.bytes / 2 ** 20).toFixed(2)} MB, ${c.joints} joints, meshopt-compressed) as the target of the page's sample (\`public/samples/cmu_01_01_jumps.bvh\`, ${c.frames} frames): GLB bytes -> \`rigFromGltf\` (meshopt-decoded inverse bind matrices included), BVH text -> \`importBvh\`, TDCN retarget on onnxruntime-web WASM under Node (1 thread, windows of 512; the model is loaded once beforehand, as the page does at start), and \`addAnimationToGltf\` (a ${(c.glbBytes / 2 ** 20).toFixed(2)} MB GLB). Median of ${runs} runs after a warm-up run. Target: at most 2 s.`, '');
+  L.push(`\`${c.file}\` (${(c.bytes / 2 ** 20).toFixed(2)} MB, ${c.joints} joints, meshopt-compressed) as the target of the page's sample (\`public/samples/cmu_01_01_jumps.bvh\`, ${c.frames} frames): GLB bytes -> \`rigFromGltf\` (meshopt-decoded inverse bind matrices included), BVH text -> \`importBvh\`, TDCN retarget on onnxruntime-web WASM under Node (1 thread, windows of ${window}; the model is loaded once beforehand, as the page does at start), and \`addAnimationToGltf\` (a ${(c.glbBytes / 2 ** 20).toFixed(2)} MB GLB). Median of ${runs} runs after a warm-up run. Target: at most 2 s.`, '');
   L.push('| step | median ms |', '|---|---:|');
   L.push(`| read the character (rigFromGltf) | ${f1(p.rigMs)} |`, `| read the source (importBvh) | ${f1(p.importMs)} |`, `| retarget (TDCN, WASM, 1 thread) | ${f1(p.retargetMs)} |`, `| write the GLB (addAnimationToGltf) | ${f1(p.exportMs)} |`);
   L.push(`| **total** | **${f1(median(w.ms))}** |`, '');
@@ -250,10 +267,26 @@ function characterPath(given: unknown): string | null {
 
 // ------------------------------------------------------------------------------------------------ driver
 
-interface Row { stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number; sessionMsMedian?: number; sessionFps?: number; runs: number; coldMs?: number; warmupRuns?: number }
+interface Row {
+  stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number;
+  sessionMsMedian?: number; sessionFps?: number; runs: number; coldMs?: number; warmupRuns?: number;
+  /** The bundle's name for the rows that depend on the model (inference, end to end); absent for the others. */
+  model?: string;
+  e2eParts?: WorkerResult['e2eParts'];
+}
+
+/** Set by --pause-training: every worker (and the native run) goes through scripts/with-training-paused.sh. */
+let pauseTraining = false;
+const PAUSE = join(REPO, 'scripts', 'with-training-paused.sh');
+
+/** argv for a child process, wrapped in the training pause when asked for (each child runs well under 3 minutes). */
+function command(cmd: string, args: string[]): [string, string[]] {
+  return pauseTraining ? ['bash', [PAUSE, cmd, ...args]] : [cmd, args];
+}
 
 function runWorker(args: string[], timeoutMs: number): WorkerResult {
-  const r = spawnSync(process.execPath, ['--expose-gc', TSX, SELF, '--worker', ...args], {
+  const [cmd, cargs] = command(process.execPath, ['--expose-gc', TSX, SELF, '--worker', ...args]);
+  const r = spawnSync(cmd, cargs, {
     encoding: 'utf8', cwd: REPO, timeout: timeoutMs, maxBuffer: 64 * 2 ** 20,
     env: { ...process.env, OMP_WAIT_POLICY: 'PASSIVE' },
   });
@@ -268,6 +301,7 @@ function fmtFps(fps: number): string {
   return fps >= 1e6 ? `${(fps / 1e6).toFixed(2)} M` : fps >= 1e3 ? `${(fps / 1e3).toFixed(1)} k` : fps.toFixed(0);
 }
 const f1 = (x: number | undefined) => (x === undefined || !Number.isFinite(x) ? '-' : x >= 100 ? x.toFixed(0) : x.toFixed(1));
+const pct = (x: number) => (Number.isFinite(x) ? `${x.toFixed(1)} %` : '-');
 
 function machine(): Record<string, string | number> {
   const cpus = os.cpus();
@@ -292,6 +326,45 @@ function python(): string {
   return existsSync(venv) ? venv : 'python3';
 }
 
+const MODELS_DIR = join(REPO, 'public', 'models');
+
+/**
+ * The bundles --models names: `all` is every folder of public/models with a model.json (default first, then
+ * by name, so a new bundle is benchmarked without code changes); otherwise a comma list of bundle names
+ * (folders of public/models) or paths.
+ */
+export function resolveModels(spec: string, root = MODELS_DIR): string[] {
+  if (spec === 'all') {
+    const names = readdirSync(root).filter((n) => existsSync(join(root, n, 'model.json')));
+    names.sort((a, b) => (a === 'default' ? -1 : b === 'default' ? 1 : a.localeCompare(b)));
+    return names.map((n) => join(root, n));
+  }
+  return spec.split(',').filter(Boolean).map((m) => (existsSync(join(root, m, 'model.json')) ? join(root, m) : resolve(m)));
+}
+
+interface ModelInfo { dir: string; name: string; steps?: number; note?: string; width?: number; padLeft: number; padRight: number; causal: boolean }
+
+function modelInfo(dir: string): ModelInfo {
+  const meta = JSON.parse(readFileSync(join(dir, 'model.json'), 'utf8'));
+  const pad = meta.pad ?? 40;
+  return {
+    dir: relative(REPO, dir) || dir, name: String(meta.name ?? dir.split('/').pop()), steps: meta.training?.steps, note: meta.training?.note,
+    width: meta.training?.config?.model?.width ?? meta.training?.config?.width, padLeft: meta.padLeft ?? pad, padRight: meta.padRight ?? pad, causal: !!meta.causal,
+  };
+}
+
+/** Titles of the sections this run writes; the other `## ` sections of an existing --out file are kept. */
+const GENERATED = ['Machine', 'Stages', 'End to end by stage', 'Two threads against one', 'Inference against native onnxruntime and the machine', 'Foot clean-up', 'Character target', 'Command'];
+
+/** The `## ` sections of `md` this run does not write, in their order (each with its text). */
+export function keptSections(md: string): string[] {
+  const parts = ('\n' + md).split('\n## ').slice(1);
+  return parts.filter((p) => !GENERATED.includes(p.split('\n')[0].trim())).map((p) => '## ' + p.trimEnd() + '\n');
+}
+
+const README_START = '<!-- bench:speed -->';
+const README_END = '<!-- /bench:speed -->';
+
 async function main(argv: string[]): Promise<number> {
   // The stages outside the network, today's code against the code before the speed work (tools/bench/stages.ts).
   if (argv.includes('--stages')) return (await import('./stages.js')).stagesMain(argv.filter((a) => a !== '--stages'));
@@ -299,35 +372,39 @@ async function main(argv: string[]): Promise<number> {
     args: argv, strict: true, allowPositionals: false,
     options: {
       worker: { type: 'string' }, frames: { type: 'string' }, 'thread-count': { type: 'string' }, dump: { type: 'string' },
-      model: { type: 'string' }, sizes: { type: 'string' }, runs: { type: 'string' }, threads: { type: 'string' },
-      window: { type: 'string' }, out: { type: 'string' }, json: { type: 'string' }, 'no-native': { type: 'boolean' },
+      model: { type: 'string' }, models: { type: 'string' }, sizes: { type: 'string' }, runs: { type: 'string' }, threads: { type: 'string' },
+      window: { type: 'string' }, out: { type: 'string' }, json: { type: 'string' }, readme: { type: 'string' }, 'no-native': { type: 'boolean' },
       character: { type: 'string' }, 'character-only': { type: 'boolean' }, 'clean-only': { type: 'boolean' },
-      help: { type: 'boolean', short: 'h' },
+      'pause-training': { type: 'boolean' }, help: { type: 'boolean', short: 'h' },
     },
   });
-  const modelDir = resolve((values.model as string | undefined) ?? DEFAULT_MODEL);
+  const modelDirs = values.models ? resolveModels(values.models as string) : [resolve((values.model as string | undefined) ?? DEFAULT_MODEL)];
+  const modelDir = modelDirs[0];
   const runs = Math.max(1, Number(values.runs ?? 5) || 5);
-  const window = Math.max(1, Number(values.window ?? 512) || 512);
+  const window = Math.max(1, Number(values.window ?? DEFAULT_WINDOW_SIZE) || DEFAULT_WINDOW_SIZE);
+  pauseTraining = !!values['pause-training'];
   if (values.worker) {
     const res = await worker(values.worker as Stage, Number(values.frames), Number(values['thread-count'] ?? 1), runs, modelDir, window, values.dump as string | undefined, values.character as string | undefined);
     process.stdout.write(JSON.stringify(res) + '\n');
     return 0;
   }
   if (values.help) {
-    process.stdout.write('usage: npm run bench -- [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window 512] [--out docs/PERFORMANCE.md] [--json FILE] [--no-native] [--character FILE] [--character-only] [--clean-only]\n');
+    process.stdout.write('usage: npm run bench -- [--models all|NAME,...|DIR,...] [--model DIR] [--sizes 1000,10000,100000] [--runs N] [--threads 1,2] [--window N] [--out docs/PERFORMANCE.md] [--json FILE] [--readme README.md] [--no-native] [--pause-training] [--character FILE] [--character-only] [--clean-only]\n');
     return 0;
+  }
+  for (const dir of modelDirs) {
+    if (!existsSync(join(dir, 'model.json'))) {
+      process.stderr.write(`bench: no model at ${dir} (give --model DIR or --models all; tests/fixtures/tiny-model is a small untrained one)\n`);
+      return 1;
+    }
   }
   const charFile = characterPath(values.character);
   const runCharacter = (): WorkerResult | null => (charFile
     ? runWorker(['character', '--character', charFile, '--runs', String(runs), '--model', modelDir, '--window', String(window)], 600_000)
     : null);
-  if (!existsSync(join(modelDir, 'model.json'))) {
-    process.stderr.write(`bench: no model at ${modelDir} (give --model DIR; tests/fixtures/tiny-model is a small untrained one)\n`);
-    return 1;
-  }
   if (values['character-only']) {
     const w = runCharacter();
-    const section = characterSection(w, runs);
+    const section = characterSection(w, runs, window);
     process.stdout.write(section + '\n');
     if (values.out) {
       const path = values.out as string;
@@ -358,103 +435,201 @@ async function main(argv: string[]): Promise<number> {
     return 0;
   }
   const threadList = String(values.threads ?? '1,2').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
-  const meta = JSON.parse(readFileSync(join(modelDir, 'model.json'), 'utf8'));
-  const dump = mkdtempSync(join(os.tmpdir(), 'tdcn-bench-'));
+  const models = modelDirs.map(modelInfo);
+  const dumpRoot = mkdtempSync(join(os.tmpdir(), 'tdcn-bench-'));
   const mach = machine();
   const started = new Date().toISOString();
   const rows: Row[] = [];
   const log = (s: string) => process.stderr.write(s + '\n');
-  log(`bench: model ${relative(REPO, modelDir) || modelDir} (${meta.name}), sizes ${sizes.join(', ')}, ${runs} runs, window ${window}; ${mach.cpu}, ${mach.cores} cores`);
+  log(`bench: models ${models.map((m) => m.name).join(', ')}, sizes ${sizes.join(', ')}, ${runs} runs, window ${window}; ${mach.cpu}, ${mach.cores} cores${pauseTraining ? '; training paused during each worker' : ''}`);
   try {
     for (const frames of sizes) {
       // Fewer runs where one run is long (the 100k-frame inference runs for many seconds).
       const r = frames >= 100_000 ? Math.min(runs, 3) : runs;
-      const jobs: [Stage, number][] = [['parse', 1], ['canonicalise', 1], ['fk', 1], ...threadList.map((t) => ['infer', t] as [Stage, number]), ['clean', 1], ['export', 1], ['e2e', 1]];
-      for (const [stage, threads] of jobs) {
-        const args = ['--frames', String(frames), '--thread-count', String(threads), '--runs', String(r), '--model', modelDir, '--window', String(window)];
-        if (stage === 'infer' && threads === threadList[0]) args.push('--dump', dump);
+      // The stages that do not use the network run once (with the first model's process); inference and end
+      // to end for every model.
+      const jobs: [Stage, number, number][] = [['parse', 1, 0], ['canonicalise', 1, 0], ['fk', 1, 0]];
+      models.forEach((_, k) => jobs.push(...threadList.map((t) => ['infer', t, k] as [Stage, number, number])));
+      jobs.push(['clean', 1, 0], ['export', 1, 0]);
+      models.forEach((_, k) => jobs.push(['e2e', 1, k]));
+      for (const [stage, threads, k] of jobs) {
+        const model = models[k];
+        const args = ['--frames', String(frames), '--thread-count', String(threads), '--runs', String(r), '--model', modelDirs[k], '--window', String(window)];
+        const dump = join(dumpRoot, String(k));
+        if (stage === 'infer' && threads === threadList[0]) { mkdirSync(dump, { recursive: true }); args.push('--dump', dump); }
         const w = runWorker([stage, ...args], 600_000);
         const msMedian = median(w.ms);
+        const usesModel = stage === 'infer' || stage === 'e2e';
         const row: Row = {
           stage: stage === 'infer' ? `inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})` : stage === 'e2e' ? 'end to end (1 thread)' : stage === 'fk' ? 'FK' : stage === 'clean' ? 'foot clean-up (cleanFeet)' : stage === 'export' ? 'export (BVH text)' : stage,
           frames, threads, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r, coldMs: w.coldMs, warmupRuns: w.warmupRuns,
+          model: usesModel ? model.name : undefined, e2eParts: w.e2eParts,
         };
         if (w.sessionMs) { row.sessionMsMedian = median(w.sessionMs); row.sessionFps = (frames * 1000) / row.sessionMsMedian; }
         rows.push(row);
-        log(`  ${row.stage.padEnd(28)} ${String(frames).padStart(7)} frames: ${f1(msMedian).padStart(8)} ms, ${fmtFps(row.fps).padStart(8)} frames/s, peak RSS ${f1(w.peakRssMB)} MB${row.sessionMsMedian !== undefined ? `, session alone ${f1(row.sessionMsMedian)} ms` : ''}`);
+        log(`  ${(row.stage + (row.model ? ` [${row.model}]` : '')).padEnd(40)} ${String(frames).padStart(7)} frames: ${f1(msMedian).padStart(8)} ms, ${fmtFps(row.fps).padStart(8)} frames/s, peak RSS ${f1(w.peakRssMB)} MB${row.sessionMsMedian !== undefined ? `, session alone ${f1(row.sessionMsMedian)} ms` : ''}`);
       }
     }
-    let native: Record<string, unknown> | null = null;
-    if (!values['no-native']) {
-      const r = spawnSync(python(), [join(REPO, 'tools', 'bench', 'bench_native.py'), '--model', modelDir, '--inputs', dump, '--sizes', sizes.join(','),
-        '--threads', threadList.join(','), '--runs', String(Math.min(runs, 3)), '--window', String(window)], {
-        encoding: 'utf8', cwd: REPO, timeout: 1_200_000, maxBuffer: 64 * 2 ** 20, env: { ...process.env, OMP_WAIT_POLICY: 'PASSIVE' },
-      });
-      if (r.status === 0) native = JSON.parse(r.stdout);
-      else log(`bench: tools/bench/bench_native.py failed (${r.error?.message ?? `exit ${r.status}`}): ${(r.stderr || '').trim().split('\n').slice(-3).join(' | ')}`);
+    const native: Record<string, Record<string, unknown> | null> = {};
+    for (const [k, model] of models.entries()) {
+      native[model.name] = null;
+      if (values['no-native']) continue;
+      const [cmd, cargs] = command(python(), [join(REPO, 'tools', 'bench', 'bench_native.py'), '--model', modelDirs[k], '--inputs', join(dumpRoot, String(k)), '--sizes', sizes.join(','),
+        '--threads', threadList.join(','), '--runs', String(Math.min(runs, 3)), '--window', String(window)]);
+      const r = spawnSync(cmd, cargs, { encoding: 'utf8', cwd: REPO, timeout: 1_200_000, maxBuffer: 64 * 2 ** 20, env: { ...process.env, OMP_WAIT_POLICY: 'PASSIVE' } });
+      if (r.status === 0) native[model.name] = JSON.parse(r.stdout);
+      else log(`bench: tools/bench/bench_native.py failed for ${model.name} (${r.error?.message ?? `exit ${r.status}`}): ${(r.stderr || '').trim().split('\n').slice(-3).join(' | ')}`);
     }
     const characterResult = runCharacter();
     if (characterResult) log(`  character target: ${f1(median(characterResult.ms))} ms (${JSON.stringify(characterResult.parts)})`);
-    const report = { characterResult, started, model: { dir: relative(REPO, modelDir) || modelDir, name: meta.name, steps: meta.training?.steps, note: meta.training?.note, width: meta.training?.config?.model?.width ?? meta.training?.config?.width }, machine: mach, window, runs, rows, native, command: `npm run bench -- ${argv.join(' ')}`.trim() };
-    const md = markdown(report);
+    const command_ = `npm run bench -- ${argv.join(' ')}`.trim();
+    const report: Report = { characterResult, started, models, machine: mach, window, runs, rows, native, command: command_ };
+    const outPath = values.out as string | undefined;
+    const kept = outPath && existsSync(outPath) ? keptSections(readFileSync(outPath, 'utf8')) : [];
+    const md = markdown(report, kept);
     process.stdout.write(md + '\n');
     if (values.json) writeFileSync(values.json as string, JSON.stringify(report, null, 1) + '\n');
-    if (values.out) {
-      mkdirSync(dirname(resolve(values.out as string)), { recursive: true });
-      writeFileSync(values.out as string, md + '\n');
-      log(`bench: wrote ${values.out}`);
+    if (outPath) {
+      mkdirSync(dirname(resolve(outPath)), { recursive: true });
+      writeFileSync(outPath, md + '\n');
+      log(`bench: wrote ${outPath}${kept.length ? ` (kept its sections from other commands: ${kept.map((k) => k.split('\n')[0].slice(3)).join('; ')})` : ''}`);
+    }
+    if (values.readme) {
+      const path = values.readme as string;
+      const text = readFileSync(path, 'utf8');
+      const a = text.indexOf(README_START), b = text.indexOf(README_END);
+      if (a < 0 || b < a) throw new Error(`${path} has no ${README_START} ... ${README_END} block to write the speed summary into`);
+      writeFileSync(path, text.slice(0, a + README_START.length) + '\n' + readmeSpeed(report) + '\n' + text.slice(b));
+      log(`bench: wrote the speed summary of ${path}`);
     }
   } finally {
-    rmSync(dump, { recursive: true, force: true });
+    rmSync(dumpRoot, { recursive: true, force: true });
   }
   return 0;
 }
 
 interface NativeEntry { frames: number; threads: number; msMedian?: number; maxAbsDiffVsWasm?: number; error?: string }
 interface MatmulEntry { threads: number; n: number; gflopsBest: number; gflopsMedian: number }
+interface NativeReport { onnxruntime?: string; python?: string; torch?: string; flops?: { flopsPerFrame?: number; flopsPerFrameWindowed?: number; error?: string }; native?: NativeEntry[]; matmul?: MatmulEntry[] | { error: string } }
+interface Report {
+  characterResult: WorkerResult | null; started: string; models: ModelInfo[]; machine: Record<string, string | number>;
+  window: number; runs: number; rows: Row[]; native: Record<string, Record<string, unknown> | null>; command: string;
+}
 
-function markdown(rep: {
-  characterResult: WorkerResult | null;
-  started: string; model: { dir: string; name: string; steps?: number; note?: string; width?: number }; machine: Record<string, string | number>;
-  window: number; runs: number; rows: Row[]; native: Record<string, unknown> | null; command: string;
-}): string {
+/** The end-to-end rows with their parts: share of each part, and the largest part other than the network. */
+function e2eBreakdown(rep: Report) {
+  return rep.rows.filter((r) => r.stage.startsWith('end to end') && r.e2eParts).map((r) => {
+    const p = r.e2eParts!;
+    const total = p.parseMs + p.canonicaliseMs + p.networkMs + p.exportMs;
+    const others: [string, number][] = [['parse', p.parseMs], ['canonicalise', p.canonicaliseMs], ['export', p.exportMs]];
+    const worst = others.reduce((a, b) => (b[1] > a[1] ? b : a));
+    return { row: r, p, total, worst: worst[0], worstShare: (100 * worst[1]) / total };
+  });
+}
+
+/** Inference rows of one model and size, by thread count. */
+function threadPairs(rep: Report) {
+  const inf = rep.rows.filter((r) => r.stage.startsWith('inference'));
+  const out: { model: string; frames: number; one: Row; two: Row }[] = [];
+  for (const one of inf.filter((r) => r.threads === 1)) {
+    const two = inf.find((r) => r.model === one.model && r.frames === one.frames && r.threads === 2);
+    if (two) out.push({ model: one.model!, frames: one.frames, one, two });
+  }
+  return out;
+}
+
+function markdown(rep: Report, kept: string[]): string {
   const L: string[] = [];
-  const untrained = rep.model.steps === 0 || /untrained/i.test(rep.model.note ?? '');
   L.push('# Performance', '');
-  L.push(`Generated by \`${rep.command}\` on ${rep.started.slice(0, 10)} (tools/bench/bench.ts; do not edit by hand).`, '');
-  if (untrained) L.push(`> **Dry run with an untrained test model (${rep.model.dir}, width ${rep.model.width ?? '?'})**: its inference numbers say nothing about the real model; regenerate with \`npm run bench -- --out docs/PERFORMANCE.md\` once public/models/default exists.`, '');
+  L.push(`Generated by \`${rep.command}\` on ${rep.started.slice(0, 10)} (tools/bench/bench.ts; do not edit by hand; the sections after "Character target" come from the commands they name and are kept as they are when this file is regenerated).`, '');
+  for (const mo of rep.models) {
+    const untrained = mo.steps === 0 || /untrained/i.test(mo.note ?? '');
+    if (untrained) L.push(`> **Dry run with an untrained test model (${mo.dir}, width ${mo.width ?? '?'})**: its inference numbers say nothing about the real model.`, '');
+  }
   const m = rep.machine;
+  const nat0 = Object.values(rep.native).find((x) => x) as NativeReport | undefined;
   L.push('## Machine', '');
   L.push(`| | |`, `|---|---|`);
-  L.push(`| CPU | ${m.cpu}, ${m.cores} cores (${m.flags}) |`, `| memory | ${m.memoryGB} GB |`, `| OS | ${m.os} |`, `| Node | ${m.node}, onnxruntime-web ${m.onnxruntimeWeb} (WASM, SIMD) |`);
-  const nat = rep.native as { onnxruntime?: string; python?: string; torch?: string; flops?: { flopsPerFrame?: number; flopsPerFrameWindowed?: number; error?: string }; native?: NativeEntry[]; matmul?: MatmulEntry[] | { error: string } } | null;
-  if (nat) L.push(`| Python | ${nat.python}, onnxruntime ${nat.onnxruntime} (CPUExecutionProvider), torch ${nat.torch ?? '-'} |`);
+  L.push(`| CPU | ${m.cpu}, ${m.cores} cores (${m.flags}) |`, `| memory | ${m.memoryGB} GB |`, `| OS | ${m.os} |`, `| Node | ${m.node}, onnxruntime-web ${m.onnxruntimeWeb} (WASM, SIMD, threaded build) |`);
+  if (nat0) L.push(`| Python | ${nat0.python}, onnxruntime ${nat0.onnxruntime} (CPUExecutionProvider), torch ${nat0.torch ?? '-'} |`);
   L.push(`| load average at start | ${m.loadAverageAtStart} |`);
-  L.push(`| model | ${rep.model.dir} (${rep.model.name}${rep.model.width ? `, width ${rep.model.width}` : ''}) |`, '');
+  L.push(`| models | ${rep.models.map((mo) => `${mo.dir} (${mo.name}${mo.width ? `, width ${mo.width}` : ''}${mo.causal ? ', causal' : ''}, context ${mo.padLeft} + ${mo.padRight} frames)`).join('; ')} |`, '');
   L.push('## Stages', '');
-  L.push(`Generated clip: 22-joint rig, 69 channels, 30 fps (tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = features, windowed onnxruntime-web, decoding; foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after warm-up calls that pass ${WARM_FRAMES.toLocaleString('en')} frames (at least one; V8 optimises JavaScript only after many calls); every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with 40 frames of context per side.`, '');
-  L.push('| stage | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---:|---:|---:|---:|---:|');
-  for (const r of rep.rows) L.push(`| ${r.stage} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
+  L.push(`Generated clip: 22-joint rig, 69 channels, Frame Time 0.033333 (30 fps; tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = \`retargeter.retarget\` (resampling to the model's 30 fps and back, features, windowed onnxruntime-web, decoding); foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. The stages without a model ran once; inference and end to end for every bundle. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after warm-up calls that pass ${WARM_FRAMES.toLocaleString('en')} frames (at least one; V8 optimises JavaScript only after many calls); every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with each model's context frames on each side.`, '');
+  L.push('| stage | model | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---|---:|---:|---:|---:|---:|');
+  for (const r of rep.rows) L.push(`| ${r.stage} | ${r.model ?? '-'} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
   L.push('');
-  if (rep.rows.some((r) => r.stage.startsWith('foot clean-up'))) L.push(cleanSection(rep.rows));
+  const e2e = e2eBreakdown(rep);
+  if (e2e.length) {
+    L.push('## End to end by stage', '');
+    L.push('The parts of the end-to-end rows above (medians of each part over the same timed runs; one WASM thread): parse = parseBvh, canonicalise = importParsedBvh, network = `retargeter.retarget` (features, session, decoding), export = exportBvh. Targets (issue 20): 10,000 frames in at most 400 ms with the default model, no part but the network above 25 % of the total.', '');
+    L.push('| model | frames | parse ms | canonicalise ms | network ms | export ms | total ms | largest other part |', '|---|---:|---:|---:|---:|---:|---:|---|');
+    for (const x of e2e) L.push(`| ${x.row.model} | ${x.row.frames.toLocaleString('en')} | ${f1(x.p.parseMs)} | ${f1(x.p.canonicaliseMs)} | ${f1(x.p.networkMs)} | ${f1(x.p.exportMs)} | ${f1(x.total)} | ${x.worst} ${pct(x.worstShare)} |`);
+    L.push('');
+  }
+  const pairs = threadPairs(rep);
+  if (pairs.length) {
+    L.push('## Two threads against one', '');
+    L.push('The inference rows (`retarget`) and their windowed session runs alone, one and two WASM threads (`ort.env.wasm.numThreads`), each in its own process; *outside the session* = (inference - session alone) / inference, the features, normalisation, resampling and decoding. Targets (issue 20): two threads at least 1.8x one, at most 10 % outside the session.', '');
+    L.push('| model | frames | 1 thread ms | 2 threads ms | speed-up | session alone 1 / 2 threads ms | session speed-up | outside the session (1 thread) |', '|---|---:|---:|---:|---:|---:|---:|---:|');
+    for (const x of pairs) {
+      const s1 = x.one.sessionMsMedian ?? NaN, s2 = x.two.sessionMsMedian ?? NaN;
+      L.push(`| ${x.model} | ${x.frames.toLocaleString('en')} | ${f1(x.one.msMedian)} | ${f1(x.two.msMedian)} | ${(x.one.msMedian / x.two.msMedian).toFixed(2)}x | ${f1(s1)} / ${f1(s2)} | ${(s1 / s2).toFixed(2)}x | ${pct((100 * (x.one.msMedian - s1)) / x.one.msMedian)} |`);
+    }
+    L.push('');
+  }
+  if (rep.rows.some((r) => r.stage.startsWith('foot clean-up'))) L.push(cleanSection(rep.rows.filter((r) => !r.model || r.model === rep.models[0].name)));
   // Inference against native and the machine.
-  const flops = nat?.flops?.flopsPerFrame, flopsW = nat?.flops?.flopsPerFrameWindowed;
-  const mm = Array.isArray(nat?.matmul) ? nat!.matmul as MatmulEntry[] : [];
   L.push('## Inference against native onnxruntime and the machine', '');
-  if (flops) L.push(`The model costs **${(flops / 1e6).toFixed(2)} MFLOP per frame** (2 x multiply-adds of its Conv/MatMul layers; ${(flopsW! / 1e6).toFixed(2)} MFLOP per output frame with ${rep.window}-frame windows, whose context frames are computed too). Measured float32 matrix-multiply peak (torch, ${mm[0]?.n ?? '?'}x${mm[0]?.n ?? '?'}): ${mm.map((x) => `${x.gflopsBest.toFixed(0)} GFLOP/s on ${x.threads} thread${x.threads > 1 ? 's' : ''}`).join(', ') || '-'}.`, '');
-  L.push('| frames | threads | WASM session ms | native ms | WASM / native | WASM GFLOP/s | native GFLOP/s | WASM % of matmul peak | max abs diff WASM vs native |', '|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
+  for (const mo of rep.models) {
+    const nat = rep.native[mo.name] as NativeReport | null;
+    const flops = nat?.flops?.flopsPerFrame, flopsW = nat?.flops?.flopsPerFrameWindowed;
+    const mm = Array.isArray(nat?.matmul) ? nat!.matmul as MatmulEntry[] : [];
+    if (flops) L.push(`**${mo.name}** costs **${(flops / 1e6).toFixed(2)} MFLOP per frame** (2 x multiply-adds of its Conv/MatMul layers; ${(flopsW! / 1e6).toFixed(2)} MFLOP per output frame with ${rep.window}-frame windows, whose context frames are computed too). Measured float32 matrix-multiply peak (torch, ${mm[0]?.n ?? '?'}x${mm[0]?.n ?? '?'}) in the same run: ${mm.map((x) => `${x.gflopsBest.toFixed(0)} GFLOP/s on ${x.threads} thread${x.threads > 1 ? 's' : ''}`).join(', ') || '-'}.`, '');
+    else L.push(`**${mo.name}**: native onnxruntime was not run (--no-native, or tools/bench/bench_native.py failed).`, '');
+  }
+  L.push('| model | frames | threads | WASM session ms | native ms | WASM speed / native | WASM GFLOP/s | native GFLOP/s | WASM % of matmul peak | max abs diff WASM vs native |', '|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
   for (const r of rep.rows.filter((x) => x.stage.startsWith('inference'))) {
+    const nat = rep.native[r.model!] as NativeReport | null;
+    const flopsW = nat?.flops?.flopsPerFrameWindowed;
+    const mm = Array.isArray(nat?.matmul) ? nat!.matmul as MatmulEntry[] : [];
     const n = (nat?.native ?? []).find((x) => x.frames === r.frames && x.threads === r.threads);
     const peak = mm.find((x) => x.threads === r.threads)?.gflopsBest;
     const gW = flopsW && r.sessionMsMedian ? (flopsW * r.frames) / (r.sessionMsMedian * 1e6) : NaN;
     const gN = flopsW && n?.msMedian ? (flopsW * r.frames) / (n.msMedian * 1e6) : NaN;
-    L.push(`| ${r.frames.toLocaleString('en')} | ${r.threads} | ${f1(r.sessionMsMedian)} | ${f1(n?.msMedian)} | ${n?.msMedian && r.sessionMsMedian ? (r.sessionMsMedian / n.msMedian).toFixed(2) : '-'} | ${f1(gW)} | ${f1(gN)} | ${peak && Number.isFinite(gW) ? ((100 * gW) / peak).toFixed(1) + '%' : '-'} | ${n?.maxAbsDiffVsWasm !== undefined ? n.maxAbsDiffVsWasm.toExponential(1) : '-'} |`);
+    L.push(`| ${r.model} | ${r.frames.toLocaleString('en')} | ${r.threads} | ${f1(r.sessionMsMedian)} | ${f1(n?.msMedian)} | ${n?.msMedian && r.sessionMsMedian ? (n.msMedian / r.sessionMsMedian).toFixed(2) : '-'} | ${f1(gW)} | ${f1(gN)} | ${peak && Number.isFinite(gW) ? ((100 * gW) / peak).toFixed(1) + '%' : '-'} | ${n?.maxAbsDiffVsWasm !== undefined ? n.maxAbsDiffVsWasm.toExponential(1) : '-'} |`);
   }
-  if (!nat) L.push('', 'Native onnxruntime was not run (--no-native, or tools/bench/bench_native.py failed).');
-  L.push('', '"WASM session" is the windowed onnxruntime-web runs alone (the inference rows above also build the features and decode the output); native runs the same windows of the same normalised input with onnxruntime\'s CPUExecutionProvider (tools/bench/bench_native.py). GFLOP/s = FLOPs per output frame (windowed) x frames / time.', '');
-  L.push(characterSection(rep.characterResult, rep.runs));
-  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--model DIR` (default public/models/default), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default 512), `--out FILE` (this markdown), `--json FILE` (raw numbers), `--no-native`, `--character FILE` (default: the first of ../shared/characters/valid), `--character-only`, `--clean-only` (the foot clean-up against inference only, replacing that section). The two CPU cores of this machine are shared; run it on a quiet machine.');
+  L.push('', '"WASM session" is the windowed onnxruntime-web runs alone (the inference rows above also resample, build the features and decode the output); native runs the same windows of the same normalised input with onnxruntime\'s CPUExecutionProvider (tools/bench/bench_native.py) in the same run, after the WASM rows. *WASM speed / native* = native ms / WASM ms (issue 20 asks for at least 0.6). GFLOP/s = FLOPs per output frame (windowed) x frames / time.', '');
+  L.push(characterSection(rep.characterResult, rep.runs, rep.window));
+  for (const k of kept) L.push(k);
+  L.push('## Command', '', '```sh', rep.command, '```', '', 'Options: `--models all` (every bundle in public/models with a model.json, default first; or a comma list of bundle names or folders; `--model DIR` for one), `--sizes 1000,10000,100000`, `--runs N` (default 5), `--threads 1,2`, `--window N` (default the library\'s, ' + DEFAULT_WINDOW_SIZE + '), `--out FILE` (this markdown; its sections from other commands are kept), `--json FILE` (raw numbers), `--readme README.md` (the speed summary between its `' + README_START + '` markers), `--no-native`, `--pause-training` (each worker process runs inside scripts/with-training-paused.sh), `--character FILE` (default: the first of ../shared/characters/valid), `--character-only`, `--clean-only` (the foot clean-up against inference only, replacing that section). The two CPU cores of this machine are shared; run it on a quiet machine.');
   return L.join('\n');
+}
+
+/** The README's speed summary (between its bench markers), from the same report. */
+function readmeSpeed(rep: Report): string {
+  const first = rep.models[0].name;
+  const at = (stage: string, frames: number, model?: string) => rep.rows.find((r) => r.stage === stage && r.frames === frames && (model === undefined || r.model === model));
+  const sizes = [...new Set(rep.rows.map((r) => r.frames))].sort((a, b) => a - b);
+  const F = sizes.includes(10_000) ? 10_000 : sizes[sizes.length - 1];
+  const fps = (stage: string, model?: string) => fmtFps(at(stage, F, model)?.fps ?? NaN);
+  const e2e = e2eBreakdown(rep).filter((x) => x.row.frames === F);
+  const pairs = threadPairs(rep).filter((x) => x.frames === F);
+  const nat = (model: string, threads: number) => {
+    const n = ((rep.native[model] as NativeReport | null)?.native ?? []).find((x) => x.frames === F && x.threads === threads);
+    const w = at(`inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})`, F, model);
+    return n?.msMedian && w?.sessionMsMedian ? (n.msMedian / w.sessionMsMedian).toFixed(2) : '-';
+  };
+  const L: string[] = [];
+  L.push(`Speed on this shared 2-core machine (\`${rep.command}\`, ${rep.started.slice(0, 10)}; docs/PERFORMANCE.md has every row), medians at ${F.toLocaleString('en')} frames of a 30 fps clip onto the \`child\` preset, one WASM thread unless said: parse ${fps('parse')} frames/s, canonicalise ${fps('canonicalise')}, FK ${fps('FK')}, export (BVH text) ${fps('export (BVH text)')}.`);
+  for (const mo of rep.models) {
+    const x = e2e.find((y) => y.row.model === mo.name);
+    const p = pairs.find((y) => y.model === mo.name);
+    const inf = at('inference (WASM, 1 thread)', F, mo.name);
+    L.push(`\`${mo.name}\`: inference ${fmtFps(inf?.fps ?? NaN)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed; end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms, of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
+  }
+  if (rep.characterResult) L.push(`An avatar GLB as the target of the page's 600-frame sample, read to written: ${f1(median(rep.characterResult.ms))} ms (\`${first}\`).`);
+  return L.join(' ');
 }
 
 const invoked = process.argv[1] && resolve(process.argv[1]) === SELF;

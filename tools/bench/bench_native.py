@@ -5,8 +5,8 @@
 
 - native onnxruntime (CPUExecutionProvider) on the same model.onnx and the same input the WASM path got:
   ``<inputs>/x_<T>.f32`` holds the normalised features ``[T, C]`` float32 that bench.ts fed to onnxruntime-web;
-  they are edge-padded and cut into the same windows of ``--window`` output frames with ``pad`` frames of context
-  per side (the library's runWindowed), and the output is compared with the WASM output ``y_<T>.f32`` when there;
+  they are edge-padded and cut into the same windows of ``--window`` output frames with ``padLeft`` frames of
+  context before and ``padRight`` after (model.json; ``pad`` each when absent, as the library's runWindowed), and the output is compared with the WASM output ``y_<T>.f32`` when there;
 - the model's FLOPs per output frame from the ONNX graph (2 x MACs of Conv, MatMul and Gemm; element-wise ops
   are not counted), both asymptotic (a very long window) and at ``--window`` (valid convolutions compute the
   context frames of every window too);
@@ -33,6 +33,7 @@ import numpy as np  # noqa: E402
 
 
 def model_flops(onnx_path: Path, window: int, pad: int, channels: int) -> dict:
+    """``pad`` is the context of both sides together (padLeft + padRight)."""
     """FLOPs per output frame: asymptotic and for windows of ``window`` output frames."""
     import onnx
     from onnx import shape_inference
@@ -74,20 +75,26 @@ def model_flops(onnx_path: Path, window: int, pad: int, channels: int) -> dict:
                     continue
                 rows = int(np.prod(out[:-1]))
                 total += 2.0 * w[0] * w[1] * rows
-        out_T = shapes.get(m.graph.output[0].name, [1, L - 2 * pad])[1]
+        out_T = shapes.get(m.graph.output[0].name, [1, L - pad])[1]
         return total, out_T
 
     big = 16384
-    f_big, t_big = per_window(big + 2 * pad)
-    f_win, t_win = per_window(window + 2 * pad)
+    f_big, t_big = per_window(big + pad)
+    f_win, t_win = per_window(window + pad)
     return {"flopsPerFrame": f_big / t_big, "flopsPerFrameWindowed": f_win / t_win, "window": window,
             "outputFramesChecked": [t_big, t_win]}
+
+
+def context(meta: dict) -> tuple[int, int]:
+    """(padLeft, padRight) of a bundle: model.json's, or ``pad`` on each side for bundles without them."""
+    pad = int(meta.get("pad", 40))
+    return int(meta.get("padLeft", pad)), int(meta.get("padRight", pad))
 
 
 def run_native(model: Path, meta: dict, inputs: Path, sizes: list[int], threads: list[int], runs: int, window: int) -> list[dict]:
     import onnxruntime as ort
 
-    pad = int(meta.get("pad", 40))
+    pad_l, pad_r = context(meta)
     name_in, name_out = meta["onnx"]["input"], meta["onnx"]["output"]
     results = []
     for th in threads:
@@ -103,9 +110,9 @@ def run_native(model: Path, meta: dict, inputs: Path, sizes: list[int], threads:
                 results.append({"frames": T, "threads": th, "error": f"{path} missing"})
                 continue
             x = np.fromfile(path, dtype=np.float32).reshape(T, C)
-            xp = np.concatenate([np.repeat(x[:1], pad, 0), x, np.repeat(x[-1:], pad, 0)], 0)
+            xp = np.concatenate([np.repeat(x[:1], pad_l, 0), x, np.repeat(x[-1:], pad_r, 0)], 0)
             windows = [(a, min(a + window, T)) for a in range(0, T, window)]
-            chunks = [np.ascontiguousarray(xp[a : b + 2 * pad][None]) for a, b in windows]
+            chunks = [np.ascontiguousarray(xp[a : b + pad_l + pad_r][None]) for a, b in windows]
 
             def once(sess=sess, chunks=chunks):  # bind this iteration's session and inputs
                 return np.concatenate([sess.run([name_out], {name_in: c})[0][0] for c in chunks], 0)
@@ -172,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     res: dict = {"python": platform.python_version(), "onnxruntime": onnxruntime.__version__, "numpy": np.__version__}
     C = int(sum(b["size"] for b in meta["inputBlocks"]))
     try:
-        res["flops"] = model_flops(onnx_path, args.window, int(meta.get("pad", 40)), C)
+        res["flops"] = model_flops(onnx_path, args.window, sum(context(meta)), C)
     except Exception as e:  # noqa: BLE001 - report, do not fail the benchmark
         res["flops"] = {"error": str(e)}
     res["native"] = run_native(onnx_path, meta, args.inputs, sizes, threads, args.runs, args.window)
