@@ -9,7 +9,7 @@ import { qfromAxisAngle } from '../src/math/quat.js';
 import { loadBundle, type ModelBundle } from '../src/model/bundle.js';
 import { buildInputFeatures, decodeOutput, normaliseFeatures } from '../src/model/features.js';
 import { runWindowed } from '../src/model/infer.js';
-import { createRetargeter, type Retargeter } from '../src/model/retargeter.js';
+import { createRetargeter, SAME_RATE_TOLERANCE, type Retargeter } from '../src/model/retargeter.js';
 import { createSession } from '../src/model/session.js';
 import type { Motion, Skeleton } from '../src/types.js';
 
@@ -80,6 +80,23 @@ describe('createRetargeter', () => {
       const r = motion.rotations;
       expect(Math.hypot(r[i], r[i + 1], r[i + 2], r[i + 3])).toBeCloseTo(1, 5);
     }
+  });
+
+  it("runs a clip within SAME_RATE_TOLERANCE of the model's rate frame for frame (Frame Time 0.033333)", async () => {
+    const fps = 1 / 0.033333; // 30.0003: how a 30 fps BVH states its rate
+    const src = { ...walk(skeleton(1), 150, 30), fps };
+    const tgt = skeleton(1.25);
+    const { motion } = await rt.retarget(src, tgt);
+    expect(motion.fps).toBe(fps);
+    expect(motion.frameCount).toBe(150);
+    // Exactly the network's result for the frames as they are (no resampling to 30 fps and back).
+    const exact = await rt.retarget({ ...src, fps: 30 }, tgt);
+    expect(Buffer.from(motion.rotations.buffer).equals(Buffer.from(exact.motion.rotations.buffer))).toBe(true);
+    expect(Buffer.from(motion.rootPositions.buffer).equals(Buffer.from(exact.motion.rootPositions.buffer))).toBe(true);
+    // Beyond the tolerance the clip is resampled to 30 fps and back, which changes the values.
+    const other = await rt.retarget({ ...src, fps: 30 * (1 + 3 * SAME_RATE_TOLERANCE) }, tgt);
+    expect(other.motion.frameCount).toBe(150);
+    expect(Buffer.from(other.motion.rotations.buffer).equals(Buffer.from(exact.motion.rotations.buffer))).toBe(false);
   });
 
   it.each([[120, 37], [24, 50], [60, 1]])('returns the source fps and frame count (%i fps, %i frames)', async (fps, F) => {

@@ -80,6 +80,15 @@ function checkCanonical(names: readonly string[], joints: readonly string[], wha
  */
 export const MAX_MODEL_FRAMES = MAX_BVH_FRAMES;
 
+/**
+ * A source whose frame rate is within this fraction of the model's runs through the network frame for frame,
+ * without resampling (and its result keeps the source's rate label): a BVH `Frame Time: 0.033333` is 30.0003 fps,
+ * the rounding of 1/30 to the 6 (or 5) decimals files are written with, not another rate. Resampling such a clip
+ * to 30 fps and back cost two slerps per joint and frame (a third of the time outside the network at 10,000
+ * frames) and only blurred it: each output frame was interpolated twice at fractions of up to (T - 1) * 1e-5.
+ */
+export const SAME_RATE_TOLERANCE = 1e-4;
+
 /** onnxruntime's words for bytes that are not an ONNX model (truncated, random, another format). */
 const NOT_ONNX = /protobuf parsing failed|failed to load model|invalid model|ModelProto/i;
 
@@ -159,14 +168,15 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
       if (source.frameCount < 1) throw new Error('retarget: the source clip has no frames');
 
       // Cover the whole source duration (the last model frame may lie past the end; it holds the last frame).
-      const modelFrames = source.fps === meta.fps ? source.frameCount
+      const sameRate = Math.abs(source.fps - meta.fps) <= SAME_RATE_TOLERANCE * meta.fps;
+      const modelFrames = sameRate ? source.frameCount
         : Math.ceil(((source.frameCount - 1) * meta.fps) / source.fps - 1e-6) + 1;
       if (!(modelFrames <= MAX_MODEL_FRAMES)) {
         throw new RangeError(`retarget: the clip lasts ${+(source.frameCount / source.fps).toPrecision(4)} s ` +
           `(${source.frameCount} frames at ${+source.fps.toPrecision(6)} fps); at the model's ${meta.fps} fps that is ` +
           `${modelFrames} frames, above the limit of ${MAX_MODEL_FRAMES}: check the file's Frame Time, or split the clip`);
       }
-      const atModelFps = source.fps === meta.fps ? source : resampleMotion(source, meta.fps, modelFrames);
+      const atModelFps = sameRate ? source : resampleMotion(source, meta.fps, modelFrames);
       const T = atModelFps.frameCount;
       const { features, origin } = buildInputFeatures(atModelFps, target.offsets, meta.rootNormalisation);
       normaliseFeatures(features, bundle.mean, bundle.std, bundle.clip);
@@ -179,9 +189,7 @@ export async function createRetargeter(bundle: ModelBundle, options: RetargeterO
         signal: opts.signal,
       });
       const decoded = decodeOutput(y, target, origin, meta.fps, meta.rootNormalisation);
-      const motion = decoded.fps === source.fps && decoded.frameCount === source.frameCount
-        ? decoded
-        : resampleMotion(decoded, source.fps, source.frameCount);
+      const motion = sameRate ? { ...decoded, fps: source.fps } : resampleMotion(decoded, source.fps, source.frameCount);
       return { motion, backend: live.backend, ms: now() - t0 };
     },
     async dispose(): Promise<void> {
