@@ -57,6 +57,8 @@ const WARM_FRAMES = 300_000;
 
 interface WorkerResult {
   stage: Stage; frames: number; threads: number; ms: number[];
+  /** CPU time (user + system, every thread of the process) of the same runs. */
+  cpuMs?: number[];
   /** The first call in the process (before any warm-up) and the number of warm-up calls. */
   coldMs?: number; warmupRuns?: number;
   /** The session runs alone (infer only). */
@@ -66,7 +68,7 @@ interface WorkerResult {
   backend?: string;
   /** character only: medians of the parts (ms) and what was measured. */
   parts?: { rigMs: number; importMs: number; retargetMs: number; exportMs: number };
-  /** e2e only: medians of its parts (ms): parseBvh, importParsedBvh (units, mapping, canonical clip), retarget, exportBvh. */
+  /** e2e only: medians of the CPU ms of its parts: parseBvh, importParsedBvh (units, mapping, canonical clip), retarget, exportBvh. */
   e2eParts?: { parseMs: number; canonicaliseMs: number; networkMs: number; exportMs: number };
   character?: { file: string; bytes: number; joints: number; frames: number; glbBytes: number };
 }
@@ -83,7 +85,7 @@ const MB = (bytes: number) => bytes / 2 ** 20;
 async function worker(stage: Stage, frames: number, threads: number, runs: number, modelDir: string, window: number, dump?: string, characterFile?: string): Promise<WorkerResult> {
   if (stage === 'character') return characterWorker(characterFile!, runs, modelDir, window);
   const { text } = generateClip(frames);
-  const ms: number[] = [];
+  const ms: number[] = [], cpuMs: number[] = [];
   let coldMs: number | undefined;
   // Warm-up calls until WARM_FRAMES frames went through (at least one): V8 tiers a function up only after many
   // calls (the clean-up's per-call time settles after about 30 calls at 1,000 frames), and the medians are of
@@ -91,15 +93,15 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
   const warm = Math.max(1, Math.ceil(WARM_FRAMES / frames));
   const time = async (fn: () => unknown | Promise<unknown>) => {
     for (let r = -warm; r < runs; r++) {
-      const t0 = performance.now();
+      const c0 = process.cpuUsage(), t0 = performance.now();
       await fn();
-      const dt = performance.now() - t0;
+      const dt = performance.now() - t0, c = process.cpuUsage(c0);
       if (r === -warm) coldMs = dt;
-      if (r >= 0) ms.push(dt);
+      if (r >= 0) { ms.push(dt); cpuMs.push((c.user + c.system) / 1000); }
     }
   };
   const result = (extra: Partial<WorkerResult> = {}): WorkerResult => ({
-    stage, frames, threads, ms, coldMs, warmupRuns: warm, rssBeforeMB: 0, peakRssMB: process.resourceUsage().maxRSS / 1024, heapMB: MB(process.memoryUsage().heapUsed), ...extra,
+    stage, frames, threads, ms, cpuMs, coldMs, warmupRuns: warm, rssBeforeMB: 0, peakRssMB: process.resourceUsage().maxRSS / 1024, heapMB: MB(process.memoryUsage().heapUsed), ...extra,
   });
   let rssBefore = 0;
   const mark = () => { rssBefore = MB(process.memoryUsage().rss); };
@@ -162,17 +164,19 @@ async function worker(stage: Stage, frames: number, threads: number, runs: numbe
     mark();
     const retargeter = await createRetargeter(bundle, { executionProviders: ['wasm'], numThreads: threads });
     // The parts of every call; the medians are over the timed (last `runs`) calls.
+    // CPU time of each part (one thread: the process's CPU is the work, whatever else the machine runs).
     const parse: number[] = [], canon: number[] = [], net: number[] = [], exp: number[] = [];
+    const cpu = () => { const c = process.cpuUsage(); return (c.user + c.system) / 1000; };
     await time(async () => {
-      const t0 = performance.now();
+      const t0 = cpu();
       const bvh = parseBvh(text, { fileName: 'bench.bvh' });
-      const t1 = performance.now();
+      const t1 = cpu();
       const src = importParsedBvh(bvh, { fileName: 'bench.bvh' });
-      const t2 = performance.now();
+      const t2 = cpu();
       const r = await retargeter.retarget(src.clip, rig.skeleton, { windowSize: window });
-      const t3 = performance.now();
+      const t3 = cpu();
       const n = exportBvh(r.motion, rig).length;
-      parse.push(t1 - t0); canon.push(t2 - t1); net.push(t3 - t2); exp.push(performance.now() - t3);
+      parse.push(t1 - t0); canon.push(t2 - t1); net.push(t3 - t2); exp.push(cpu() - t3);
       return n;
     });
     await retargeter.dispose();
@@ -270,6 +274,8 @@ function characterPath(given: unknown): string | null {
 interface Row {
   stage: string; frames: number; threads: number; msMedian: number; fps: number; peakRssMB: number; deltaMB: number;
   sessionMsMedian?: number; sessionFps?: number; runs: number; coldMs?: number; warmupRuns?: number;
+  /** Median CPU ms (user + system) of the same runs. */
+  cpuMsMedian?: number;
   /** The bundle's name for the rows that depend on the model (inference, end to end); absent for the others. */
   model?: string;
   e2eParts?: WorkerResult['e2eParts'];
@@ -463,7 +469,7 @@ async function main(argv: string[]): Promise<number> {
         const row: Row = {
           stage: stage === 'infer' ? `inference (WASM, ${threads} thread${threads > 1 ? 's' : ''})` : stage === 'e2e' ? 'end to end (1 thread)' : stage === 'fk' ? 'FK' : stage === 'clean' ? 'foot clean-up (cleanFeet)' : stage === 'export' ? 'export (BVH text)' : stage,
           frames, threads, msMedian, fps: (frames * 1000) / msMedian, peakRssMB: w.peakRssMB, deltaMB: w.peakRssMB - w.rssBeforeMB, runs: r, coldMs: w.coldMs, warmupRuns: w.warmupRuns,
-          model: usesModel ? model.name : undefined, e2eParts: w.e2eParts,
+          model: usesModel ? model.name : undefined, e2eParts: w.e2eParts, cpuMsMedian: w.cpuMs?.length ? median(w.cpuMs) : undefined,
         };
         if (w.sessionMs) { row.sessionMsMedian = median(w.sessionMs); row.sessionFps = (frames * 1000) / row.sessionMsMedian; }
         rows.push(row);
@@ -556,15 +562,16 @@ function markdown(rep: Report, kept: string[]): string {
   L.push(`| models | ${rep.models.map((mo) => `${mo.dir} (${mo.name}${mo.width ? `, width ${mo.width}` : ''}${mo.causal ? ', causal' : ''}, context ${mo.padLeft} + ${mo.padRight} frames)`).join('; ')} |`, '');
   L.push('## Stages', '');
   L.push(`Generated clip: 22-joint rig, 69 channels, Frame Time 0.033333 (30 fps; tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = \`retargeter.retarget\` (resampling to the model's 30 fps and back, features, windowed onnxruntime-web, decoding); foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. The stages without a model ran once; inference and end to end for every bundle. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after warm-up calls that pass ${WARM_FRAMES.toLocaleString('en')} frames (at least one; V8 optimises JavaScript only after many calls); every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with each model's context frames on each side.`, '');
-  L.push('| stage | model | frames | median ms | frames/s | peak RSS MB | growth MB |', '|---|---|---:|---:|---:|---:|---:|');
-  for (const r of rep.rows) L.push(`| ${r.stage} | ${r.model ?? '-'} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
+  L.push('*CPU ms* is the process\'s CPU time (user + system, all its threads) over the same runs: on one thread it is the work itself, whatever else the shared machine runs (wall time above it means the process waited for a core).', '');
+  L.push('| stage | model | frames | median ms | median CPU ms | frames/s | peak RSS MB | growth MB |', '|---|---|---:|---:|---:|---:|---:|---:|');
+  for (const r of rep.rows) L.push(`| ${r.stage} | ${r.model ?? '-'} | ${r.frames.toLocaleString('en')} | ${f1(r.msMedian)} | ${f1(r.cpuMsMedian)} | ${fmtFps(r.fps)} | ${f1(r.peakRssMB)} | ${f1(Math.max(0, r.deltaMB))} |`);
   L.push('');
   const e2e = e2eBreakdown(rep);
   if (e2e.length) {
     L.push('## End to end by stage', '');
-    L.push('The parts of the end-to-end rows above (medians of each part over the same timed runs; one WASM thread): parse = parseBvh, canonicalise = importParsedBvh, network = `retargeter.retarget` (features, session, decoding), export = exportBvh. Targets (issue 20): 10,000 frames in at most 400 ms with the default model, no part but the network above 25 % of the total.', '');
-    L.push('| model | frames | parse ms | canonicalise ms | network ms | export ms | total ms | largest other part |', '|---|---:|---:|---:|---:|---:|---:|---|');
-    for (const x of e2e) L.push(`| ${x.row.model} | ${x.row.frames.toLocaleString('en')} | ${f1(x.p.parseMs)} | ${f1(x.p.canonicaliseMs)} | ${f1(x.p.networkMs)} | ${f1(x.p.exportMs)} | ${f1(x.total)} | ${x.worst} ${pct(x.worstShare)} |`);
+    L.push('The parts of the end-to-end rows above, in CPU ms (medians of each part over the same timed runs; one WASM thread): parse = parseBvh, canonicalise = importParsedBvh, network = `retargeter.retarget` (features, session, decoding), export = exportBvh; *wall* is the end-to-end row\'s median wall time. Targets (issue 20): 10,000 frames in at most 400 ms with the default model, no part but the network above 25 % of the total.', '');
+    L.push('| model | frames | parse | canonicalise | network | export | total CPU ms | wall ms | largest other part |', '|---|---:|---:|---:|---:|---:|---:|---:|---|');
+    for (const x of e2e) L.push(`| ${x.row.model} | ${x.row.frames.toLocaleString('en')} | ${f1(x.p.parseMs)} | ${f1(x.p.canonicaliseMs)} | ${f1(x.p.networkMs)} | ${f1(x.p.exportMs)} | ${f1(x.total)} | ${f1(x.row.msMedian)} | ${x.worst} ${pct(x.worstShare)} |`);
     L.push('');
   }
   const pairs = threadPairs(rep);
@@ -626,7 +633,7 @@ function readmeSpeed(rep: Report): string {
     const x = e2e.find((y) => y.row.model === mo.name);
     const p = pairs.find((y) => y.model === mo.name);
     const inf = at('inference (WASM, 1 thread)', F, mo.name);
-    L.push(`\`${mo.name}\`: inference ${fmtFps(inf?.fps ?? NaN)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed; end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms, of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
+    L.push(`\`${mo.name}\`: inference ${fmtFps(inf?.fps ?? NaN)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed; end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms of CPU (${f1(x.row.msMedian)} ms wall), of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
   }
   if (rep.characterResult) L.push(`An avatar GLB as the target of the page's 600-frame sample, read to written: ${f1(median(rep.characterResult.ms))} ms (\`${first}\`).`);
   return L.join(' ');
