@@ -381,7 +381,7 @@ async function main(argv: string[]): Promise<number> {
       model: { type: 'string' }, models: { type: 'string' }, sizes: { type: 'string' }, runs: { type: 'string' }, threads: { type: 'string' },
       window: { type: 'string' }, out: { type: 'string' }, json: { type: 'string' }, readme: { type: 'string' }, 'no-native': { type: 'boolean' },
       character: { type: 'string' }, 'character-only': { type: 'boolean' }, 'clean-only': { type: 'boolean' },
-      'pause-training': { type: 'boolean' }, help: { type: 'boolean', short: 'h' },
+      'pause-training': { type: 'boolean' }, 'from-json': { type: 'string' }, help: { type: 'boolean', short: 'h' },
     },
   });
   const modelDirs = values.models ? resolveModels(values.models as string) : [resolve((values.model as string | undefined) ?? DEFAULT_MODEL)];
@@ -440,6 +440,12 @@ async function main(argv: string[]): Promise<number> {
     }
     return 0;
   }
+  if (values['from-json']) {
+    // Write --out and --readme again from a saved --json report (the text changed, not the measurements).
+    const report = JSON.parse(readFileSync(values['from-json'] as string, 'utf8')) as Report;
+    writeReport(report, values.out as string | undefined, values.readme as string | undefined, (s) => process.stderr.write(s + '\n'));
+    return 0;
+  }
   const threadList = String(values.threads ?? '1,2').split(',').map(Number).filter((n) => Number.isInteger(n) && n > 0);
   const models = modelDirs.map(modelInfo);
   const dumpRoot = mkdtempSync(join(os.tmpdir(), 'tdcn-bench-'));
@@ -489,29 +495,33 @@ async function main(argv: string[]): Promise<number> {
     const characterResult = runCharacter();
     if (characterResult) log(`  character target: ${f1(median(characterResult.ms))} ms (${JSON.stringify(characterResult.parts)})`);
     const command_ = `npm run bench -- ${argv.join(' ')}`.trim();
+    mach.loadAverageAtEnd = os.loadavg().map((x) => x.toFixed(2)).join(' ');
     const report: Report = { characterResult, started, models, machine: mach, window, runs, rows, native, command: command_ };
-    const outPath = values.out as string | undefined;
-    const kept = outPath && existsSync(outPath) ? keptSections(readFileSync(outPath, 'utf8')) : [];
-    const md = markdown(report, kept);
-    process.stdout.write(md + '\n');
     if (values.json) writeFileSync(values.json as string, JSON.stringify(report, null, 1) + '\n');
-    if (outPath) {
-      mkdirSync(dirname(resolve(outPath)), { recursive: true });
-      writeFileSync(outPath, md + '\n');
-      log(`bench: wrote ${outPath}${kept.length ? ` (kept its sections from other commands: ${kept.map((k) => k.split('\n')[0].slice(3)).join('; ')})` : ''}`);
-    }
-    if (values.readme) {
-      const path = values.readme as string;
-      const text = readFileSync(path, 'utf8');
-      const a = text.indexOf(README_START), b = text.indexOf(README_END);
-      if (a < 0 || b < a) throw new Error(`${path} has no ${README_START} ... ${README_END} block to write the speed summary into`);
-      writeFileSync(path, text.slice(0, a + README_START.length) + '\n' + readmeSpeed(report) + '\n' + text.slice(b));
-      log(`bench: wrote the speed summary of ${path}`);
-    }
+    writeReport(report, values.out as string | undefined, values.readme as string | undefined, log);
   } finally {
     rmSync(dumpRoot, { recursive: true, force: true });
   }
   return 0;
+}
+
+/** The markdown to stdout and --out (keeping the sections other commands wrote there), the summary into --readme. */
+function writeReport(report: Report, outPath: string | undefined, readme: string | undefined, log: (s: string) => void): void {
+  const kept = outPath && existsSync(outPath) ? keptSections(readFileSync(outPath, 'utf8')) : [];
+  const md = markdown(report, kept);
+  process.stdout.write(md + '\n');
+  if (outPath) {
+    mkdirSync(dirname(resolve(outPath)), { recursive: true });
+    writeFileSync(outPath, md + '\n');
+    log(`bench: wrote ${outPath}${kept.length ? ` (kept its sections from other commands: ${kept.map((k) => k.split('\n')[0].slice(3)).join('; ')})` : ''}`);
+  }
+  if (readme) {
+    const text = readFileSync(readme, 'utf8');
+    const a = text.indexOf(README_START), b = text.indexOf(README_END);
+    if (a < 0 || b < a) throw new Error(`${readme} has no ${README_START} ... ${README_END} block to write the speed summary into`);
+    writeFileSync(readme, text.slice(0, a + README_START.length) + '\n' + readmeSpeed(report) + '\n' + text.slice(b));
+    log(`bench: wrote the speed summary of ${readme}`);
+  }
 }
 
 interface NativeEntry { frames: number; threads: number; msMedian?: number; maxAbsDiffVsWasm?: number; error?: string }
@@ -558,7 +568,7 @@ function markdown(rep: Report, kept: string[]): string {
   L.push(`| | |`, `|---|---|`);
   L.push(`| CPU | ${m.cpu}, ${m.cores} cores (${m.flags}) |`, `| memory | ${m.memoryGB} GB |`, `| OS | ${m.os} |`, `| Node | ${m.node}, onnxruntime-web ${m.onnxruntimeWeb} (WASM, SIMD, threaded build) |`);
   if (nat0) L.push(`| Python | ${nat0.python}, onnxruntime ${nat0.onnxruntime} (CPUExecutionProvider), torch ${nat0.torch ?? '-'} |`);
-  L.push(`| load average at start | ${m.loadAverageAtStart} |`);
+  L.push(`| load average at start, at the end | ${m.loadAverageAtStart}; ${m.loadAverageAtEnd ?? '-'} (2 cores: above 2, processes waited for a core, and wall times grow while CPU times stay) |`);
   L.push(`| models | ${rep.models.map((mo) => `${mo.dir} (${mo.name}${mo.width ? `, width ${mo.width}` : ''}${mo.causal ? ', causal' : ''}, context ${mo.padLeft} + ${mo.padRight} frames)`).join('; ')} |`, '');
   L.push('## Stages', '');
   L.push(`Generated clip: 22-joint rig, 69 channels, Frame Time 0.033333 (30 fps; tests/helpers/data.ts \`generateClip\`), retargeted onto the \`child\` preset (a 31-joint CMU rig, so export writes 31 joints). Stages: parse = parseBvh; canonicalise = units, quaternions, mapping and canonical clip; FK = forward kinematics of the 22 canonical joints; inference = \`retargeter.retarget\` (resampling to the model's 30 fps and back, features, windowed onnxruntime-web, decoding); foot clean-up = sourceFootContacts + cleanFeet of the copy; export = exportBvh to the target rig's BVH text; end to end = text in, text out. The stages without a model ran once; inference and end to end for every bundle. Median of ${rep.runs} runs (at most 3 at 100,000 frames) after warm-up calls that pass ${WARM_FRAMES.toLocaleString('en')} frames (at least one; V8 optimises JavaScript only after many calls); every row ran in its own Node process, whose peak RSS (resident memory, inputs included) is shown with its growth during the stage. Inference uses windows of ${rep.window} output frames with each model's context frames on each side.`, '');
@@ -635,6 +645,8 @@ function readmeSpeed(rep: Report): string {
     const inf = at('inference (WASM, 1 thread)', F, mo.name);
     L.push(`\`${mo.name}\`: inference ${fmtFps(inf?.fps ?? NaN)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed; end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms of CPU (${f1(x.row.msMedian)} ms wall), of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
   }
+  const clean = at('foot clean-up (cleanFeet)', F), inf1 = at('inference (WASM, 1 thread)', F, first);
+  if (clean && inf1) L.push(`The foot clean-up (\`--clean-feet\`) costs ${pct((100 * clean.msMedian) / inf1.msMedian)} of the network's time.`);
   if (rep.characterResult) L.push(`An avatar GLB as the target of the page's 600-frame sample, read to written: ${f1(median(rep.characterResult.ms))} ms (\`${first}\`).`);
   return L.join(' ');
 }
