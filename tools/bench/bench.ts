@@ -629,7 +629,8 @@ function readmeSpeed(rep: Report): string {
   const at = (stage: string, frames: number, model?: string) => rep.rows.find((r) => r.stage === stage && r.frames === frames && (model === undefined || r.model === model));
   const sizes = [...new Set(rep.rows.map((r) => r.frames))].sort((a, b) => a - b);
   const F = sizes.includes(10_000) ? 10_000 : sizes[sizes.length - 1];
-  const fps = (stage: string, model?: string) => fmtFps(at(stage, F, model)?.fps ?? NaN);
+  // One thread: frames per second of CPU time where measured (the work, whatever else the machine ran), else of wall time.
+  const fps = (stage: string, model?: string) => { const r = at(stage, F, model); return fmtFps(r ? (r.frames * 1000) / (r.cpuMsMedian ?? r.msMedian) : NaN); };
   const e2e = e2eBreakdown(rep).filter((x) => x.row.frames === F);
   const pairs = threadPairs(rep).filter((x) => x.frames === F);
   const nat = (model: string, threads: number) => {
@@ -638,12 +639,12 @@ function readmeSpeed(rep: Report): string {
     return n?.msMedian && w?.sessionMsMedian ? (n.msMedian / w.sessionMsMedian).toFixed(2) : '-';
   };
   const L: string[] = [];
-  L.push(`Speed on this shared 2-core machine (\`${rep.command}\`, ${rep.started.slice(0, 10)}; docs/PERFORMANCE.md has every row), medians at ${F.toLocaleString('en')} frames of a 30 fps clip onto the \`child\` preset, one WASM thread unless said: parse ${fps('parse')} frames/s, canonicalise ${fps('canonicalise')}, FK ${fps('FK')}, export (BVH text) ${fps('export (BVH text)')}.`);
+  L.push(`Speed on this shared 2-core machine (\`${rep.command}\`, ${rep.started.slice(0, 10)}, load average ${rep.machine.loadAverageAtStart} at the start; docs/PERFORMANCE.md has every row), medians at ${F.toLocaleString('en')} frames of a 30 fps clip onto the \`child\` preset, one WASM thread unless said, in frames per second of CPU time: parse ${fps('parse')} frames/s, canonicalise ${fps('canonicalise')}, FK ${fps('FK')}, export (BVH text) ${fps('export (BVH text)')}.`);
   for (const mo of rep.models) {
     const x = e2e.find((y) => y.row.model === mo.name);
     const p = pairs.find((y) => y.model === mo.name);
     const inf = at('inference (WASM, 1 thread)', F, mo.name);
-    L.push(`\`${mo.name}\`: inference ${fmtFps(inf?.fps ?? NaN)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed; end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms of CPU (${f1(x.row.msMedian)} ms wall), of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
+    L.push(`\`${mo.name}\`: inference ${fps('inference (WASM, 1 thread)', mo.name)} frames/s${p ? ` (two threads ${(p.one.msMedian / p.two.msMedian).toFixed(2)}x one in wall time)` : ''}, its session at ${nat(mo.name, 1)} of native onnxruntime's speed (wall times, both under the same load); end to end (BVH text in, BVH text out) ${x ? `${f1(x.total)} ms of CPU (${f1(x.row.msMedian)} ms wall), of which the network ${f1(x.p.networkMs)} ms and the largest other part ${x.worst} (${pct(x.worstShare)})` : '-'}.`);
   }
   const clean = at('foot clean-up (cleanFeet)', F), inf1 = at('inference (WASM, 1 thread)', F, first);
   if (clean && inf1) L.push(`The foot clean-up (\`--clean-feet\`) costs ${pct((100 * clean.msMedian) / inf1.msMedian)} of the network's time.`);
