@@ -15,6 +15,7 @@ import { dataFile } from './helpers/data.js';
 
 const DEFAULT = join(import.meta.dirname, '..', 'public', 'models', 'default');
 const TINY = join(import.meta.dirname, 'fixtures', 'tiny-model');
+const CAUSAL = join(import.meta.dirname, '..', 'public', 'models', 'causal');
 const J = 22;
 
 let lafan: Motion | null = null;
@@ -153,6 +154,36 @@ describe('createStreamRetargeter, the default bundle', () => {
     expect(growth).toBeLessThan(2 * 2 ** 20);
     expect((await s.flush()).length).toBe(40);
   }, 300_000);
+});
+
+describe('createStreamRetargeter, the causal bundle (A5: padRight 0)', () => {
+  const target = presetRig('child').skeleton;
+
+  it('lookahead 0 is exact: every frame comes out with its own push and equals batch retarget to 1e-4 cm; both engines', async () => {
+    const bundle = await loadBundle(CAUSAL, { stream: true });
+    expect([bundle.meta.causal, bundle.meta.padLeft, bundle.meta.padRight]).toEqual([true, 80, 0]);
+    const m = clip(300, 400);
+    const batch = (await (await createRetargeter(bundle, { executionProviders: ['wasm'] })).retarget(m, target)).motion;
+    const s = await createStreamRetargeter({ bundle, source: m.skeleton, target });
+    expect([s.engine, s.latencyFrames, s.networkFramesPerPush]).toEqual(['step', 0, 1]);
+    const { motion, outAt } = await streamAll(s, m);
+    expect(outAt).toEqual([...Array(300).keys()]); // no frame waits for the future: nothing is left for flush
+    expect(Math.max(...frameDiffs(motion, batch))).toBeLessThan(1e-4);
+    const w = await createStreamRetargeter({ bundle, source: m.skeleton, target, engine: 'window' });
+    expect(Math.max(...frameDiffs((await streamAll(w, m)).motion, batch))).toBeLessThan(1e-4);
+    // pushed in a second clip after reset: its own origin and start padding
+    await s.reset();
+    const m2 = clip(60, 900);
+    const batch2 = (await (await createRetargeter(bundle, { executionProviders: ['wasm'] })).retarget(m2, target)).motion;
+    expect(Math.max(...frameDiffs((await streamAll(s, m2)).motion, batch2))).toBeLessThan(1e-4);
+    await s.dispose();
+    await w.dispose();
+  }, 180_000);
+
+  it('refuses any lookahead above 0 (the model sees no future)', async () => {
+    const bundle = await loadBundle(CAUSAL, { stream: true });
+    await expect(createStreamRetargeter({ bundle, source: clip(1).skeleton, target, lookahead: 1 })).rejects.toThrow(/lookahead must be an integer in 0..0/);
+  }, 60_000);
 });
 
 describe('the tiny fixture (no step graph): windowed engine equals batch', () => {
