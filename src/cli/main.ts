@@ -56,8 +56,10 @@ const USAGE = `usage:
   tdcn-retarget canonical SRC... --out-dir DIR [--jobs N] [--units U]   (DIR/<stem>.json each; a JSON line per file on stdout)
   tdcn-retarget presets
   tdcn-retarget stream --target TGT.bvh|PRESET [--model default|cmu|DIR] [--lookahead N] [--method tdcn|copy] [--units U] [--quiet]
+                       [--serve PORT [--pace source|none] [--wait-client]]
                        (a BVH on stdin, read as it arrives -> the target's BVH on stdout frame by frame, N frames
-                        behind (default 40); a bad frame line: one stderr line, the last good pose is used)`;
+                        behind (default 40); a bad frame line: one stderr line, the last good pose is used;
+                        --serve: to WebSocket clients on 127.0.0.1:PORT instead, paced at the source's rate)`;
 
 
 

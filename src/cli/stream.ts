@@ -14,6 +14,12 @@
  * The network runs at the model's frame rate (30 fps): a source within 0.1% of it (a Frame Time of 0.033333) is
  * taken as 30 fps; any other rate is refused (retarget the whole file with `retarget`, which resamples).
  * `--method copy` streams the classical copy at any rate, with no latency.
+ *
+ * `--serve PORT` sends the output to WebSocket clients on 127.0.0.1:PORT instead of standard output
+ * (src/cli/serve.ts: the header first to each client, then one frame line per message), paced at the source's
+ * frame rate unless `--pace none`; `--wait-client` reads no input until a client has connected. At the end of
+ * the input the last frames are sent, every client is closed with 1000 "end of input" and the command exits;
+ * Ctrl-C closes the clients with 1001 and exits with 130.
  */
 import type { Readable, Writable } from 'node:stream';
 import { parseArgs } from 'node:util';
@@ -27,6 +33,7 @@ import { createCopyStream, createStreamRetargeter, type StreamFrame, type Stream
 import { canonicalToMotion } from '../skeleton/canonicalise.js';
 import type { CanonicalRig, Units } from '../types.js';
 import { modelDirOf, targetRig, UsageError } from './files.js';
+import { startFeed, type Feed } from './serve.js';
 
 const J = 22;
 
@@ -92,6 +99,7 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
       options: {
         target: { type: 'string', short: 't' }, model: { type: 'string' }, lookahead: { type: 'string' }, method: { type: 'string' },
         units: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
+        serve: { type: 'string' }, pace: { type: 'string' }, 'wait-client': { type: 'boolean' },
       },
     });
   } catch (e) {
@@ -106,6 +114,11 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
   if (lookahead !== undefined && !(Number.isInteger(lookahead) && lookahead >= 0)) throw new UsageError('--lookahead must be a non-negative integer');
   const units = values.units as Units | undefined;
   const say = (s: string): void => { io.error.write(`tdcn-retarget stream: ${s}\n`); };
+  const port = values.serve === undefined ? undefined : Number(values.serve);
+  if (port !== undefined && !(Number.isInteger(port) && port >= 0 && port <= 65535)) throw new UsageError(`--serve must be a port number (0 to 65535), got '${values.serve}'`);
+  const pace = values.pace ?? 'source';
+  if (pace !== 'source' && pace !== 'none') throw new UsageError(`--pace must be source or none, got '${values.pace}'`);
+  if (port === undefined && (values.pace !== undefined || values['wait-client'])) throw new UsageError('--pace and --wait-client go with --serve PORT');
 
   const target = (await targetRig(values.target)).rig;
   const bundle = method === 'tdcn' ? await loadBundle(modelDirOf(values.model), { stream: true }) : null;
@@ -122,77 +135,101 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
   let last: StreamFrame | null = null;
   let pending = 0; // bad frames before the first good one
   let written = 0;
-  const emit = (o: StreamOutputFrame | null): void => {
+  let feed: Feed | null = null;
+  const emit = async (o: StreamOutputFrame | null): Promise<void> => {
     if (!o) return;
-    io.output.write(writer!.line(o) + '\n');
+    const text = writer!.line(o);
+    if (feed) await feed.frame(text);
+    else io.output.write(text + '\n');
     written++;
   };
-  for await (const line of rl) {
-    if (!header) {
-      head.push(line);
-      if (!/^\s*Frame Time:/i.test(line)) continue;
-      // The header alone: parse it with one dummy frame (parseBvh needs a motion) to get the joints and channels.
-      const text = head.join('\n');
-      const declared = Number(/Frames:\s*(\d+)/i.exec(text)?.[1] ?? 0);
-      const dims = parseBvh(text.replace(/Frames:\s*\d+/i, 'Frames: 1') + '\n' + new Array(countChannels(text)).fill('0').join(' ') + '\n', { fileName: '<stdin>' });
-      header = dims;
-      const fps = 1 / dims.frameTime;
-      const first = importParsedBvh({ ...dims }, { fileName: '<stdin>', units });
-      if (bundle) {
-        const mf = bundle.meta.fps;
-        if (Math.abs(fps / mf - 1) > 1e-3) {
-          say(`the input is at ${+fps.toPrecision(6)} fps; the network streams at the model's ${mf} fps only (retarget the whole file with \`tdcn-retarget retarget\`, which resamples)`);
-          return 1;
+  let interrupted = false, ended = false;
+  const onSigint = (): void => {
+    interrupted = true;
+    say('interrupted');
+    void (feed?.abort() ?? Promise.resolve()).then(() => process.exit(130));
+  };
+  if (port !== undefined) process.once('SIGINT', onSigint);
+  try {
+    for await (const line of rl) {
+      if (!header) {
+        head.push(line);
+        if (!/^\s*Frame Time:/i.test(line)) continue;
+        // The header alone: parse it with one dummy frame (parseBvh needs a motion) to get the joints and channels.
+        const text = head.join('\n');
+        const declared = Number(/Frames:\s*(\d+)/i.exec(text)?.[1] ?? 0);
+        const dims = parseBvh(text.replace(/Frames:\s*\d+/i, 'Frames: 1') + '\n' + new Array(countChannels(text)).fill('0').join(' ') + '\n', { fileName: '<stdin>' });
+        header = dims;
+        const fps = 1 / dims.frameTime;
+        const first = importParsedBvh({ ...dims }, { fileName: '<stdin>', units });
+        if (bundle) {
+          const mf = bundle.meta.fps;
+          if (Math.abs(fps / mf - 1) > 1e-3) {
+            say(`the input is at ${+fps.toPrecision(6)} fps; the network streams at the model's ${mf} fps only (retarget the whole file with \`tdcn-retarget retarget\`, which resamples)`);
+            return 1;
+          }
+          if (fps !== mf && !values.quiet) say(`Frame Time ${dims.frameTime} (${+fps.toPrecision(6)} fps) taken as the model's ${mf} fps`);
+          stream = await createStreamRetargeter({ bundle, source: first.clip.skeleton, target: target.skeleton, lookahead });
+        } else {
+          stream = createCopyStream({ source: first.clip.skeleton, target: target.skeleton });
         }
-        if (fps !== mf && !values.quiet) say(`Frame Time ${dims.frameTime} (${+fps.toPrecision(6)} fps) taken as the model's ${mf} fps`);
-        stream = await createStreamRetargeter({ bundle, source: first.clip.skeleton, target: target.skeleton, lookahead });
+        writer = new BvhFrameWriter(target, fps, declared);
+        if (!values.quiet) say(`${method}, latency ${stream.latencyFrames} frames${bundle ? `, ${stream.engine} engine` : ''}, target ${target.name}`);
+        if (port !== undefined) {
+          feed = await startFeed({ port, fps, pace, waitForClient: values['wait-client'], say: (s) => { if (!values.quiet) say(s); } });
+          say(`serving ws://127.0.0.1:${feed.port}/ (${pace === 'source' ? `paced at ${+fps.toPrecision(6)} fps` : 'not paced'})`);
+          await feed.header(writer.header);
+        } else {
+          io.output.write(writer.header + '\n');
+        }
+        continue;
+      }
+      if (line.trim() === '') continue;
+      const n = frame++;
+      const v = parseFrameLine(line, header.channelCount);
+      let pose: StreamFrame | null = null;
+      let bad: string | null = typeof v === 'string' ? v : null;
+      if (typeof v !== 'string') {
+        try {
+          const clip = importParsedBvh({ ...header, frameCount: 1, values: v }, { fileName: '<stdin>', units }).clip;
+          pose = { rotations: clip.rotations, root: clip.rootPositions };
+        } catch (e) {
+          bad = (e as Error).message;
+        }
+      }
+      if (bad !== null) {
+        say(`frame ${n}: ${bad}; ${last ? 'the last good pose is used' : 'the first good pose will be used'}`);
+        if (!last) { pending++; continue; }
+        pose = last;
       } else {
-        stream = createCopyStream({ source: first.clip.skeleton, target: target.skeleton });
+        last = pose;
+        // bad frames before the first good one take its pose (the output keeps one frame per input frame)
+        for (; pending > 0; pending--) await emit(await stream!.push(pose!));
       }
-      writer = new BvhFrameWriter(target, fps, declared);
-      io.output.write(writer.header + '\n');
-      if (!values.quiet) say(`${method}, latency ${stream.latencyFrames} frames${bundle ? `, ${stream.engine} engine` : ''}, target ${target.name}`);
-      continue;
+      await emit(await stream!.push(pose!));
+      if (interrupted) break;
     }
-    if (line.trim() === '') continue;
-    const n = frame++;
-    const v = parseFrameLine(line, header.channelCount);
-    let pose: StreamFrame | null = null;
-    let bad: string | null = typeof v === 'string' ? v : null;
-    if (typeof v !== 'string') {
-      try {
-        const clip = importParsedBvh({ ...header, frameCount: 1, values: v }, { fileName: '<stdin>', units }).clip;
-        pose = { rotations: clip.rotations, root: clip.rootPositions };
-      } catch (e) {
-        bad = (e as Error).message;
-      }
+    if (interrupted) return 130;
+    if (!header) {
+      say(head.length ? 'the input ended inside the BVH header (no "Frame Time:" line)' : 'no input');
+      return 1;
     }
-    if (bad !== null) {
-      say(`frame ${n}: ${bad}; ${last ? 'the last good pose is used' : 'the first good pose will be used'}`);
-      if (!last) { pending++; continue; }
-      pose = last;
-    } else {
-      last = pose;
-      // bad frames before the first good one take its pose (the output keeps one frame per input frame)
-      for (; pending > 0; pending--) emit(await stream!.push(pose!));
+    if (pending > 0) {
+      say(`no good frame in the input (${pending} bad)`);
+      await stream!.dispose();
+      return 1;
     }
-    emit(await stream!.push(pose!));
-  }
-  if (!header) {
-    say(head.length ? 'the input ended inside the BVH header (no "Frame Time:" line)' : 'no input');
-    return 1;
-  }
-  if (pending > 0) {
-    say(`no good frame in the input (${pending} bad)`);
+    for (const o of await stream!.flush()) await emit(o);
     await stream!.dispose();
-    return 1;
+    if (!values.quiet) say(`${written} frames ${feed ? 'sent' : 'written'}`);
+    if (feed) { ended = true; await feed.end(); }
+    // a pipe's writes are asynchronous: let them finish before main exits the process
+    await new Promise<void>((r) => io.output.write('', () => r()));
+    return 0;
+  } finally {
+    process.off('SIGINT', onSigint);
+    if (feed && !ended) await feed.abort(); // an error after the feed started: do not leave it listening
   }
-  for (const o of await stream!.flush()) emit(o);
-  await stream!.dispose();
-  if (!values.quiet) say(`${written} frames written`);
-  // a pipe's writes are asynchronous: let them finish before main exits the process
-  await new Promise<void>((r) => io.output.write('', () => r()));
-  return 0;
 }
 
 /**
