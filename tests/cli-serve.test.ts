@@ -80,6 +80,7 @@ describe('WebSocket server (RFC 6455)', () => {
     c.send(8, code);
     await c.ended;
     expect(c.closed?.code).toBe(1000);
+    for (let i = 0; i < 50 && s.clients.size; i++) await new Promise((r) => setTimeout(r, 20));
     expect(s.clients.size).toBe(0);
     // not on another interface: the server is bound to loopback (connecting to a non-loopback address is refused)
     const addrs = Object.values((await import('node:os')).networkInterfaces()).flat().filter((a) => a && a.family === 'IPv4' && !a.internal);
