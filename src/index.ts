@@ -85,6 +85,7 @@ export {
   createStreamRetargeter, createCopyStream,
   type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions,
 } from './model/stream.js';
+export { openBvhFeed, isFeedHeaderEnd, type BvhFeed } from './bvh-feed.js';
 
 // Metrics (docs/ARCHITECTURE.md, "Metric definitions").
 export {

@@ -25,6 +25,8 @@ import { Playback } from './app/playback.js';
 import type { Backend } from './app/protocol.js';
 import { MODEL_URL, first, initOptions, onFirstLoading, params } from './app/early.js';
 import { RememberingRetargeter, isAbort, type WorkerInfo } from './app/retarget-client.js';
+import { LiveMode, type LiveReport } from './app/live.js';
+import type { PosedClip } from './app/viewer.js';
 import { createStage } from './app/scene.js';
 import { PageState, type CharacterTarget, type Current, type Shown, type SourceFile } from './app/state.js';
 import { ClipPicker, FORMAT_LABEL, describeSource, readSource, sourceFileOf } from './app/source-panel.js';
@@ -55,7 +57,12 @@ const status = new InferenceStatus({ backend: $('#backend-badge'), time: $('#inf
 const playback = new Playback();
 const methods = new MethodSwitch(
   { tdcn: $('#method-tdcn'), copy: $('#method-copy'), both: $('#show-both') },
-  (choice) => { Object.assign(state.view, choice); refreshView(); },
+  (choice) => {
+    Object.assign(state.view, choice);
+    refreshView();
+    live.modelChanged();
+    live.restart(); // live: the same input with the other method
+  },
 );
 const cleanBox = $<HTMLInputElement>('#clean-feet');
 cleanBox.addEventListener('change', () => {
@@ -353,6 +360,7 @@ function retargetNow(): void {
   void runMethod(gen, 'copy');
   if (state.model !== 'failed') void runMethod(gen, 'tdcn');
   refreshView();
+  live.restart(); // live: the new source or target, the same input
 }
 
 /**
@@ -403,7 +411,7 @@ let drawn: { method: Method; preview: boolean; shown: Shown } | null = null;
 function refreshView(): void {
   const c = current();
   const { source, target, targetRig } = state;
-  if (viewer && source) {
+  if (viewer && source && !live.active) {
     viewer.setCharacter(target?.kind === 'character' ? target.figure : null);
     // While the network runs for a new target, the previous result stays on screen (same source); until
     // the network's first result for this source, the copy plays in its place (the status line says so).
@@ -417,7 +425,8 @@ function refreshView(): void {
     viewer.setGhost(c.ghost?.posed ?? null);
     viewer.showFrame(playback.frame);
   }
-  if (drawn) document.body.dataset.shown = drawn.method;
+  if (live.active) document.body.dataset.shown = 'live';
+  else if (drawn) document.body.dataset.shown = drawn.method;
   else delete document.body.dataset.shown;
   const standIn = !c.shown && !!drawn?.preview;
   const targetLabel = targetRig ? targetRig.name.replace(/^preset:/, '') : '';
@@ -430,7 +439,7 @@ function refreshView(): void {
       : { color: css(COLORS.retargeted), label: `Retargeted · ${METHOD_LABEL[c.method]}${cleanNote}`, detail: c.result ? targetLabel : 'working…' });
     if (c.ghost) entries.push({ color: css(COLORS.ghost), label: `Ghost · ${METHOD_LABEL[c.otherMethod]}`, detail: targetLabel, ghost: true });
   }
-  renderLegend($('#legend'), entries);
+  if (!live.active) renderLegend($('#legend'), entries);
   if (source) {
     const origin: [number, number] = [source.posed.positions[0], source.posed.positions[2]];
     const J = source.posed.skeleton.names.length;
@@ -579,6 +588,8 @@ export interface TestHooks {
   character(): { fileName: string; meshCount: number; frame: number; joints: number[]; positions: number[] } | null;
   /** Hide or show the character's meshes (to see what they draw). */
   setCharacterVisible(visible: boolean): void;
+  /** The live mode: on or off, input, latency, per-frame times, the retargeted pose on screen, its message. */
+  live(): LiveReport;
 }
 
 declare global { interface Window { __tdcn: TestHooks } }
@@ -615,6 +626,7 @@ window.__tdcn = {
   setCharacterVisible(visible) {
     if (state.target?.kind === 'character') state.target.figure.object.visible = visible;
   },
+  live: () => live.report(),
 };
 
 // -------------------------------------------------------------------------------------------- start-up
@@ -627,6 +639,61 @@ onFirstLoading(onLoading);
 const client = first.client;
 /** What `retargetMotion` runs the network with: the worker, its answers remembered per clip and target. */
 const network = new RememberingRetargeter(client);
+/** The loaded model's answer (name, rate, padRight); null while loading or after a failure. */
+let modelInfo: WorkerInfo | null = null;
+
+// ------------------------------------------------------------------------------------------- live mode
+
+/** The live mode draws one-frame clips whose positions it overwrites (the viewer poses frame 0). */
+let liveSource: PosedClip | null = null, liveTarget: PosedClip | null = null;
+let liveShown = { source: false, target: false };
+let liveWasPlaying = false;
+const live = new LiveMode({
+  toggle: $('#live-toggle'), lookahead: $('#live-lookahead'), lookaheadValue: $('#live-lookahead-value'),
+  url: $('#live-url'), connect: $('#live-connect'), info: $('#live-info'), message: $('#live-message'),
+}, {
+  client,
+  model: () => modelInfo,
+  method: () => state.view.method,
+  target: () => state.targetRig?.skeleton ?? null,
+  clip: () => state.source?.source.clip ?? null,
+  begin(source, target) {
+    if (!live.active || !liveSource) liveWasPlaying = playback.playing;
+    playback.pause();
+    liveSource = { skeleton: source, positions: new Float32Array(source.names.length * 3), frameCount: 1 };
+    liveTarget = { skeleton: target, positions: new Float32Array(target.names.length * 3), frameCount: 1 };
+    liveShown = { source: false, target: false };
+    viewer?.setCharacter(null); // a skinned character plays whole clips; live shows the mannequin
+    viewer?.setGhost(null);
+    viewer?.setRetargeted(null);
+    document.body.dataset.shown = 'live';
+    renderLegend($('#legend'), [
+      { color: css(COLORS.source), label: 'Source · live', detail: '' },
+      { color: css(COLORS.retargeted), label: `Retargeted · live · ${METHOD_LABEL[state.view.method]}`, detail: state.targetRig?.name.replace(/^preset:/, '') ?? '' },
+    ]);
+  },
+  showSource(p) {
+    if (!viewer || !liveSource) return;
+    liveSource.positions.set(p);
+    if (!liveShown.source) { viewer.setSource(liveSource); liveShown.source = true; viewer.reframe(); }
+    viewer.showFrame(0);
+  },
+  showRetargeted(p) {
+    if (!viewer || !liveTarget || !liveShown.source) return;
+    liveTarget.positions.set(p);
+    if (!liveShown.target) { viewer.setRetargeted(liveTarget); liveShown.target = true; }
+    viewer.showFrame(0);
+  },
+  end() {
+    liveSource = liveTarget = null;
+    if (viewer && state.source) viewer.setSource(state.source.posed);
+    drawn = null;
+    refreshView();
+    viewer?.reframe();
+    if (liveWasPlaying) playback.play();
+  },
+});
+
 let modelReady: Promise<void> = loadModel(MODEL_URL, first.ready);
 
 /**
@@ -635,8 +702,13 @@ let modelReady: Promise<void> = loadModel(MODEL_URL, first.ready);
  */
 function loadModel(url: string, started?: Promise<WorkerInfo>): Promise<void> {
   state.model = 'loading';
+  modelInfo = null;
+  if (live.active && state.view.method === 'tdcn') live.stop(); // its stream is on the old model
+  live.modelChanged();
   const ready = (started ?? client.init(initOptions(url), onLoading)).then((info) => {
     state.model = 'ready';
+    modelInfo = info;
+    live.modelChanged();
     methods.setTdcnAvailable(true);
     status.setBackend(info.backend);
     $('#backend-badge').title += info.fallbacks.length ? `\nNot used: ${info.fallbacks.join('; ')}` : '';
@@ -659,6 +731,22 @@ const modelSelect = $<HTMLSelectElement>('#model-select');
   if (known) modelSelect.value = known.value;
   else modelSelect.add(new Option(params.get('model') ?? MODEL_URL, MODEL_URL, true, true));
 }
+/**
+ * More models than index.html names: public/models/index.json lists the bundles the site ships (e.g. a causal
+ * model for the live mode); asked once the first model is loaded, so it never delays the start.
+ */
+async function listModels(): Promise<void> {
+  const res = await fetch(new URL('models/index.json', document.baseURI));
+  if (!res.ok) return;
+  const list = (await res.json()) as { models?: { dir: string; label?: string }[] };
+  for (const m of list.models ?? []) {
+    const value = `models/${m.dir}/`;
+    if ([...modelSelect.options].some((o) => o.value === value)) continue;
+    modelSelect.add(new Option(m.label ?? m.dir, value));
+  }
+}
+modelReady.then(() => listModels()).catch((e: unknown) => console.warn(`models/index.json: ${errorMessage(e)}`));
+
 modelSelect.addEventListener('change', () => {
   status.loadingModel('loading model…');
   state.dropTdcn();
@@ -675,7 +763,7 @@ const stageReady = createStage($('#view')).then((stage) => {
   viewer = new Viewer(stage, { colors: COLORS });
   viewer.follow = followBox.checked;
   stage.onFrame((dt) => playback.advance(dt));
-  playback.onChange((s) => { viewer?.showFrame(s.frame); trajectory.setFrame(s.frame); });
+  playback.onChange((s) => { if (!live.active) viewer?.showFrame(s.frame); trajectory.setFrame(s.frame); });
   if (state.source) viewer.setSource(state.source.posed);
   refreshView();
   viewer.reframe();

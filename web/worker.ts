@@ -4,7 +4,8 @@
  * Protocol (web/app/protocol.ts): `init` loads the model bundle and creates the retargeter (WebGPU when
  * the worker has a WebGPU adapter, else WASM), answering `loading` messages while the runtime downloads;
  * `retarget` runs one request and answers `progress` messages, then `result` (typed arrays transferred) or
- * `error`. A new `retarget` aborts the older one (AbortController), and so does `cancel`.
+ * `error`. A new `retarget` aborts the older one (AbortController), and so does `cancel`. `stream-*` run the live
+ * mode's stream retargeter (one at a time; see `streamStart`).
  *
  * Only the runtime the backend needs is fetched: with a WebGPU adapter (and 'webgpu' asked for), the default
  * `onnxruntime-web` entry and its JSEP runtime `ort-wasm-simd-threaded.jsep.wasm` (29.5 MB; it runs the WASM
@@ -12,13 +13,22 @@
  * plain `ort-wasm-simd-threaded.wasm` (14.8 MB). The runtime, the onnxruntime code and the model bundle are
  * fetched at once, in parallel.
  */
-import { createRetargeter, loadBundle, useOrt, webGpuAvailability, type Retargeter } from '../src/index.js';
-import type { FromWorker, ToWorker } from './app/protocol.js';
+import {
+  createCopyStream, createRetargeter, createStreamRetargeter, loadBundle, useOrt, webGpuAvailability,
+  type ModelBundle, type Retargeter, type StreamOutputFrame, type StreamRetargeter,
+} from '../src/index.js';
+import type { FromWorker, PackedStreamFrame, ToWorker } from './app/protocol.js';
 import { packMotion, unpackMotion, unpackSkeleton } from './app/protocol.js';
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
 let retargeter: Promise<Retargeter> | null = null;
 let current: { id: number; controller: AbortController } | null = null;
+/** The model folder `init` loaded last, and its bundle with the step graph (fetched on the first live stream). */
+let modelUrl = '';
+let wasmPaths = '';
+let streamBundle: { url: string; bundle: Promise<ModelBundle> } | null = null;
+/** The live stream (one at a time). */
+let live: { id: number; stream: Promise<StreamRetargeter>; chain: Promise<void> } | null = null;
 
 function post(msg: FromWorker, transfer: Transferable[] = []): void {
   scope.postMessage(msg, transfer);
@@ -85,6 +95,7 @@ async function init(msg: Extract<ToWorker, { type: 'init' }>): Promise<Retargete
   post({
     type: 'ready', modelName: r.meta.name, fps: r.meta.fps, backend: r.backend,
     fallbacks: [...notUsed, ...r.fallbacks.map((f) => `${f.provider}: ${f.reason}`)],
+    padRight: r.meta.padRight, causal: r.meta.causal ?? false,
   });
   return r;
 }
@@ -116,8 +127,74 @@ async function run(msg: Extract<ToWorker, { type: 'retarget' }>): Promise<void> 
 }
 
 function startInit(msg: Extract<ToWorker, { type: 'init' }>): void {
+  modelUrl = msg.modelUrl;
+  wasmPaths = msg.wasmPaths;
   retargeter = init(msg);
   retargeter.catch((err: unknown) => post({ type: 'init-error', message: err instanceof Error ? err.message : String(err) }));
+}
+
+// ------------------------------------------------------------------------------------------ live stream
+
+function packFrame(f: StreamOutputFrame, transfer: Transferable[]): PackedStreamFrame {
+  transfer.push(f.rotations.buffer, f.root.buffer);
+  return { rotations: f.rotations, root: f.root, index: f.index };
+}
+
+/**
+ * A live stream on the loaded model: its bundle is loaded again with the step graph (`{ stream: true }`; the
+ * browser's cache has model.json and model.onnx), after `init` has set up onnxruntime. Pushes are answered in
+ * order (the stream queues them); each answer carries the push's own time.
+ */
+function streamStart(msg: Extract<ToWorker, { type: 'stream-start' }>): void {
+  const old = live;
+  const stream = (async () => {
+    if (old) await (await old.stream.catch(() => null))?.dispose();
+    const source = unpackSkeleton(msg.source), target = unpackSkeleton(msg.target);
+    if (msg.method === 'copy') return createCopyStream({ source, target });
+    if (!retargeter) throw new Error('the model is not loaded');
+    await retargeter;
+    if (streamBundle?.url !== modelUrl) streamBundle = { url: modelUrl, bundle: loadBundle(modelUrl, { stream: true }) };
+    const bundle = await streamBundle.bundle.catch((e: unknown) => { streamBundle = null; throw e; });
+    return createStreamRetargeter({ bundle, source, target, lookahead: msg.lookahead, wasmPaths });
+  })();
+  live = { id: msg.id, stream, chain: stream.then(() => undefined, () => undefined) };
+  stream.then(
+    (s) => post({ type: 'stream-ready', id: msg.id, latencyFrames: s.latencyFrames, engine: s.engine }),
+    (e: unknown) => post({ type: 'stream-error', id: msg.id, message: e instanceof Error ? e.message : String(e) }),
+  );
+}
+
+type StreamCall = Extract<ToWorker, { type: 'stream-push' | 'stream-flush' | 'stream-reset' | 'stream-stop' }>;
+
+/** Run the stream's calls one after another here, so a push's time is its own, not its wait behind others. */
+function streamCall(msg: StreamCall): void {
+  if (live?.id !== msg.id) return; // an older stream's message
+  const mine = live;
+  mine.chain = mine.chain.then(() => runStreamCall(msg, mine));
+}
+
+async function runStreamCall(msg: StreamCall, mine: NonNullable<typeof live>): Promise<void> {
+  try {
+    const s = await mine.stream;
+    if (msg.type === 'stream-push') {
+      const t0 = performance.now();
+      const f = await s.push({ rotations: msg.rotations, root: msg.root });
+      const ms = performance.now() - t0;
+      const transfer: Transferable[] = [];
+      post({ type: 'stream-frame', id: msg.id, frame: f ? packFrame(f, transfer) : null, ms }, transfer);
+    } else if (msg.type === 'stream-flush') {
+      const transfer: Transferable[] = [];
+      const frames = (await s.flush()).map((f) => packFrame(f, transfer));
+      post({ type: 'stream-flushed', id: msg.id, frames }, transfer);
+    } else if (msg.type === 'stream-reset') {
+      await s.reset();
+    } else {
+      if (live === mine) live = null;
+      await s.dispose();
+    }
+  } catch (e) {
+    post({ type: 'stream-error', id: msg.id, message: e instanceof Error ? e.message : String(e) });
+  }
 }
 
 // The first `init` comes in the worker's name (see RetargetClient.create): it starts as the worker does, not
@@ -132,5 +209,9 @@ scope.onmessage = (e: MessageEvent<ToWorker>) => {
     void run(msg);
   } else if (msg.type === 'cancel') {
     if (current?.id === msg.id) current.controller.abort();
+  } else if (msg.type === 'stream-start') {
+    streamStart(msg);
+  } else {
+    streamCall(msg);
   }
 };

@@ -23,11 +23,10 @@
  */
 import type { Readable, Writable } from 'node:stream';
 import { parseArgs } from 'node:util';
-import { parseBvh } from '../bvh/parse.js';
 import type { BvhFile } from '../bvh/types.js';
+import { isFeedHeaderEnd, openBvhFeed, type BvhFeed } from '../bvh-feed.js';
 import { motionToBvh } from '../bvh/motion.js';
 import { writeBvh } from '../bvh/write.js';
-import { importParsedBvh } from '../io.js';
 import { loadBundle } from '../model/bundle.js';
 import { createCopyStream, createStreamRetargeter, type StreamFrame, type StreamOutputFrame, type StreamRetargeter } from '../model/stream.js';
 import { canonicalToMotion } from '../skeleton/canonicalise.js';
@@ -42,19 +41,6 @@ export interface StreamIo {
   input: Readable;
   output: Writable;
   error: Writable;
-}
-
-/** Parse one frame line into `C` numbers, or say what is wrong with it. */
-function parseFrameLine(line: string, C: number): Float64Array | string {
-  const parts = line.trim().split(/\s+/);
-  if (parts.length !== C) return `expected ${C} values, got ${parts.length}`;
-  const v = new Float64Array(C);
-  for (let i = 0; i < C; i++) {
-    const x = Number(parts[i]);
-    if (!Number.isFinite(x)) return `value ${i + 1} ('${parts[i].slice(0, 20)}') is not a finite number`;
-    v[i] = x;
-  }
-  return v;
 }
 
 /** The target side: one canonical output frame -> one BVH frame line, rotations unwrapped across frames as batch export does. */
@@ -128,7 +114,7 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
 
   const rl = readLines(io.input);
   const head: string[] = [];
-  let header: BvhFile | null = null;
+  let header: BvhFeed | null = null;
   let stream: StreamRetargeter | null = null;
   let writer: BvhFrameWriter | null = null;
   let frame = 0; // frame lines read
@@ -154,14 +140,9 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
     for await (const line of rl) {
       if (!header) {
         head.push(line);
-        if (!/^\s*Frame Time:/i.test(line)) continue;
-        // The header alone: parse it with one dummy frame (parseBvh needs a motion) to get the joints and channels.
-        const text = head.join('\n');
-        const declared = Number(/Frames:\s*(\d+)/i.exec(text)?.[1] ?? 0);
-        const dims = parseBvh(text.replace(/Frames:\s*\d+/i, 'Frames: 1') + '\n' + new Array(countChannels(text)).fill('0').join(' ') + '\n', { fileName: '<stdin>' });
-        header = dims;
-        const fps = 1 / dims.frameTime;
-        const first = importParsedBvh({ ...dims }, { fileName: '<stdin>', units });
+        if (!isFeedHeaderEnd(line)) continue;
+        header = openBvhFeed(head.join('\n'), { fileName: '<stdin>', units });
+        const { fps, declaredFrames: declared, bvh: dims } = header;
         if (bundle) {
           const mf = bundle.meta.fps;
           if (Math.abs(fps / mf - 1) > 1e-3) {
@@ -169,9 +150,9 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
             return 1;
           }
           if (fps !== mf && !values.quiet) say(`Frame Time ${dims.frameTime} (${+fps.toPrecision(6)} fps) taken as the model's ${mf} fps`);
-          stream = await createStreamRetargeter({ bundle, source: first.clip.skeleton, target: target.skeleton, lookahead });
+          stream = await createStreamRetargeter({ bundle, source: header.skeleton, target: target.skeleton, lookahead });
         } else {
-          stream = createCopyStream({ source: first.clip.skeleton, target: target.skeleton });
+          stream = createCopyStream({ source: header.skeleton, target: target.skeleton });
         }
         writer = new BvhFrameWriter(target, fps, declared);
         if (!values.quiet) say(`${method}, latency ${stream.latencyFrames} frames${bundle ? `, ${stream.engine} engine` : ''}, target ${target.name}`);
@@ -186,17 +167,9 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
       }
       if (line.trim() === '') continue;
       const n = frame++;
-      const v = parseFrameLine(line, header.channelCount);
-      let pose: StreamFrame | null = null;
-      let bad: string | null = typeof v === 'string' ? v : null;
-      if (typeof v !== 'string') {
-        try {
-          const clip = importParsedBvh({ ...header, frameCount: 1, values: v }, { fileName: '<stdin>', units }).clip;
-          pose = { rotations: clip.rotations, root: clip.rootPositions };
-        } catch (e) {
-          bad = (e as Error).message;
-        }
-      }
+      const v = header.frame(line);
+      let pose: StreamFrame | null = typeof v === 'string' ? null : v;
+      const bad = typeof v === 'string' ? v : null;
       if (bad !== null) {
         say(`frame ${n}: ${bad}; ${last ? 'the last good pose is used' : 'the first good pose will be used'}`);
         if (!last) { pending++; continue; }
@@ -270,11 +243,4 @@ export async function* readLines(input: Readable): AsyncGenerator<string> {
     if (input.isPaused()) input.resume();
     await new Promise<void>((r) => { wake = r; });
   }
-}
-
-/** Channels declared by a HIERARCHY text (the sum of its CHANNELS counts). */
-function countChannels(text: string): number {
-  let n = 0;
-  for (const m of text.matchAll(/CHANNELS\s+(\d+)/gi)) n += Number(m[1]);
-  return n;
 }

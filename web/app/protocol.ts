@@ -28,16 +28,34 @@ export type ToWorker =
   /** `webGpuAdapter`: whether the page found a WebGPU adapter (undefined: not known yet; the worker asks itself). */
   | { type: 'init'; modelUrl: string; wasmPaths: string; executionProviders: Backend[]; numThreads?: number; webGpuAdapter?: boolean }
   | { type: 'retarget'; id: number; source: PackedMotion; target: PackedSkeleton; windowSize?: number }
-  | { type: 'cancel'; id: number };
+  | { type: 'cancel'; id: number }
+  /**
+   * Live mode (web/app/live.ts): a stream retargeter on the loaded model (`tdcn`, its step graph) or the copy;
+   * `id` names the stream (a newer `stream-start` replaces the older one). Frames are pushed one message each.
+   */
+  | { type: 'stream-start'; id: number; method: 'tdcn' | 'copy'; source: PackedSkeleton; target: PackedSkeleton; lookahead: number }
+  | { type: 'stream-push'; id: number; rotations: Float32Array; root: Float32Array }
+  | { type: 'stream-flush'; id: number }
+  | { type: 'stream-reset'; id: number }
+  | { type: 'stream-stop'; id: number };
+
+/** One output frame of the live stream: the target's canonical pose and the input frame it belongs to. */
+export interface PackedStreamFrame { rotations: Float32Array; root: Float32Array; index: number }
 
 export type FromWorker =
-  | { type: 'ready'; modelName: string; fps: number; backend: Backend; fallbacks: string[] }
+  /** `padRight`: the model's frames of future (the live lookahead's maximum; 0 for a causal model). */
+  | { type: 'ready'; modelName: string; fps: number; backend: Backend; fallbacks: string[]; padRight: number; causal: boolean }
   | { type: 'init-error'; message: string }
   /** The WASM runtime's download while `init` runs (the model, a tenth of its size, arrives alongside): bytes so far, of `total` (0: unknown). */
   | { type: 'loading'; loaded: number; total: number }
   | { type: 'progress'; id: number; done: number; total: number }
   | { type: 'result'; id: number; motion: PackedMotion; backend: Backend; ms: number }
-  | { type: 'error'; id: number; message: string; aborted: boolean };
+  | { type: 'error'; id: number; message: string; aborted: boolean }
+  | { type: 'stream-ready'; id: number; latencyFrames: number; engine: string }
+  /** The answer to one push: the frame it completed (null while the latency fills) and the push's time in the worker (ms). */
+  | { type: 'stream-frame'; id: number; frame: PackedStreamFrame | null; ms: number }
+  | { type: 'stream-flushed'; id: number; frames: PackedStreamFrame[] }
+  | { type: 'stream-error'; id: number; message: string };
 
 export function packSkeleton(s: Skeleton, transfer: Transferable[]): PackedSkeleton {
   const parents = Int32Array.from(s.parents);

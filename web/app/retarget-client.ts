@@ -9,7 +9,7 @@
  * ```
  */
 import type { Motion, Skeleton } from '../../src/index.js';
-import type { Backend, FromWorker, ToWorker } from './protocol.js';
+import type { Backend, FromWorker, PackedStreamFrame, ToWorker } from './protocol.js';
 import { packMotion, packSkeleton, unpackMotion } from './protocol.js';
 
 export interface InitOptions {
@@ -24,7 +24,27 @@ export interface InitOptions {
   webGpuAdapter?: boolean;
 }
 
-export interface WorkerInfo { modelName: string; fps: number; backend: Backend; fallbacks: string[] }
+export interface WorkerInfo { modelName: string; fps: number; backend: Backend; fallbacks: string[]; padRight: number; causal: boolean }
+
+/** What a live stream tells its owner (web/app/live.ts). */
+export interface StreamHandlers {
+  /** The answer to one push, in push order: the output frame it completed (null while the latency fills), the push's time in the worker (ms). */
+  onFrame(frame: PackedStreamFrame | null, ms: number): void;
+  onFlushed(frames: PackedStreamFrame[]): void;
+  onError(message: string): void;
+}
+
+/** A live stream in the worker (see {@link RetargetClient.startStream}). */
+export interface StreamHandle {
+  /** Resolves with the stream's latency and engine once the worker has made it (rejects with its error). */
+  ready: Promise<{ latencyFrames: number; engine: string }>;
+  /** Push one canonical source frame (the arrays are copied). */
+  push(rotations: Float32Array, root: Float32Array): void;
+  flush(): void;
+  reset(): void;
+  /** Dispose of the stream in the worker; its later answers are dropped. */
+  stop(): void;
+}
 
 export interface RetargetOptions {
   windowSize?: number;
@@ -44,6 +64,7 @@ export class RetargetClient {
   private pending = new Map<number, Pending>();
   private initWaiter: { resolve(v: WorkerInfo): void; reject(e: Error): void } | null = null;
   private onLoading?: (loaded: number, total: number) => void;
+  private streams = new Map<number, { handlers: StreamHandlers; ready: { resolve(v: { latencyFrames: number; engine: string }): void; reject(e: Error): void } | null }>();
 
   constructor(private readonly worker: Worker) {
     worker.onmessage = (e: MessageEvent<FromWorker>) => this.onMessage(e.data);
@@ -97,6 +118,33 @@ export class RetargetClient {
     });
   }
 
+  /**
+   * A live stream retargeter in the worker on the loaded model (`tdcn`: its step graph; or the copy), from
+   * `source` (canonical) to `target` (canonical) with `lookahead` frames of future. A newer stream replaces it.
+   */
+  startStream(options: { method: 'tdcn' | 'copy'; source: Skeleton; target: Skeleton; lookahead: number }, handlers: StreamHandlers): StreamHandle {
+    const id = this.nextId++;
+    for (const sid of this.streams.keys()) this.streams.delete(sid);
+    const entry: { handlers: StreamHandlers; ready: { resolve(v: { latencyFrames: number; engine: string }): void; reject(e: Error): void } | null } = { handlers, ready: null };
+    const ready = new Promise<{ latencyFrames: number; engine: string }>((resolve, reject) => { entry.ready = { resolve, reject }; });
+    this.streams.set(id, entry);
+    const transfer: Transferable[] = [];
+    this.worker.postMessage({
+      type: 'stream-start', id, method: options.method, lookahead: options.lookahead,
+      source: packSkeleton(options.source, transfer), target: packSkeleton(options.target, transfer),
+    } satisfies ToWorker, transfer);
+    return {
+      ready,
+      push: (rotations, root) => {
+        const r = Float32Array.from(rotations), p = Float32Array.from(root);
+        this.worker.postMessage({ type: 'stream-push', id, rotations: r, root: p } satisfies ToWorker, [r.buffer, p.buffer]);
+      },
+      flush: () => this.send({ type: 'stream-flush', id }),
+      reset: () => this.send({ type: 'stream-reset', id }),
+      stop: () => { this.streams.delete(id); this.send({ type: 'stream-stop', id }); },
+    };
+  }
+
   /** Cancel every running request (their promises reject with an AbortError). */
   cancelAll(): void {
     for (const [id, p] of this.pending) {
@@ -116,8 +164,8 @@ export class RetargetClient {
   private onMessage(msg: FromWorker): void {
     switch (msg.type) {
       case 'ready': {
-        const { modelName, fps, backend, fallbacks } = msg;
-        this.initWaiter?.resolve({ modelName, fps, backend, fallbacks });
+        const { modelName, fps, backend, fallbacks, padRight, causal } = msg;
+        this.initWaiter?.resolve({ modelName, fps, backend, fallbacks, padRight, causal });
         this.initWaiter = null;
         break;
       }
@@ -134,6 +182,19 @@ export class RetargetClient {
         const p = this.pending.get(msg.id);
         this.pending.delete(msg.id);
         p?.reject(msg.aborted ? abortError() : new Error(msg.message));
+        break;
+      }
+      case 'stream-ready': {
+        const s = this.streams.get(msg.id);
+        s?.ready?.resolve({ latencyFrames: msg.latencyFrames, engine: msg.engine });
+        if (s) s.ready = null;
+        break;
+      }
+      case 'stream-frame': this.streams.get(msg.id)?.handlers.onFrame(msg.frame, msg.ms); break;
+      case 'stream-flushed': this.streams.get(msg.id)?.handlers.onFlushed(msg.frames); break;
+      case 'stream-error': {
+        const s = this.streams.get(msg.id);
+        if (s?.ready) { s.ready.reject(new Error(msg.message)); s.ready = null; } else s?.handlers.onError(msg.message);
         break;
       }
     }
