@@ -105,7 +105,8 @@ export class LiveMode {
   private clipMotion: Motion | null = null;
   private clipFrame = 0;
   private tick: ReturnType<typeof setTimeout> | null = null;
-  private nextTick = 0;
+  private clipStart = 0;
+  private clipTicks = 0;
   private flushed: PackedStreamFrame[] = [];
   private flushArrived = false;
   private draining = false;
@@ -263,21 +264,33 @@ export class LiveMode {
     this.clipMotion = m;
     this.clipFrame = 0;
     this.flushed = [];
-    this.draining = false;
-    this.nextTick = performance.now();
+    this.draining = this.flushArrived = false;
+    this.clipStart = performance.now();
+    this.clipTicks = 0;
     this.schedule();
   }
 
-  /** One frame per frame time, on a schedule that does not drift (a late tick does not make the next early). */
+  /**
+   * Frame k is due k frame times after the start. Each timer task pushes every frame due by then: the page's
+   * thread may be slow to come back (a software renderer takes a few hundred ms a frame here), and the stream
+   * keeps its rate anyway. More than a second behind (a hidden tab), the schedule starts again from now.
+   */
   private schedule(): void {
     const dt = 1000 / this.fps;
-    this.nextTick = Math.max(this.nextTick + dt, performance.now() - dt);
-    this.tick = setTimeout(() => this.clipTick(), Math.max(0, this.nextTick - performance.now()));
+    this.tick = setTimeout(() => this.clipTick(), Math.max(0, this.clipStart + this.clipTicks * dt - performance.now()));
   }
 
   private clipTick(): void {
-    const m = this.clipMotion;
-    if (!m || !this.on || this.input !== 'clip') return;
+    if (!this.clipMotion || !this.on || this.input !== 'clip') return;
+    const dt = 1000 / this.fps;
+    let due = Math.floor((performance.now() - this.clipStart) / dt) + 1;
+    if (due - this.clipTicks > this.fps) { this.clipStart = performance.now() - this.clipTicks * dt; due = this.clipTicks + 1; }
+    while (this.clipTicks < due) { this.clipTicks++; this.clipStep(this.clipMotion); }
+    this.schedule();
+  }
+
+  /** One frame time of the clip input: push the next frame, or show a flushed one, or start again. */
+  private clipStep(m: Motion): void {
     const J = m.skeleton.names.length;
     if (this.clipFrame < m.frameCount) {
       const f = this.clipFrame++;
@@ -286,14 +299,15 @@ export class LiveMode {
     } else if (this.flushed.length) {
       this.showOut(this.flushed.shift()!); // the clip's last frames, one per frame time
       this.renderSoon();
-    } else if (this.draining && this.sentAt.length === 0 && this.framesOut >= m.frameCount) {
+    } else if (this.draining && this.flushArrived && this.sentAt.length === 0) {
       // the end: again from the first frame, a new clip for the stream
       this.stream!.reset();
       this.clipFrame = 0;
       this.framesIn = this.framesOut = 0;
+      this.shownIndex = -1;
       this.draining = false;
+      this.flushArrived = false;
     }
-    this.schedule();
   }
 
   private stopClip(): void {
