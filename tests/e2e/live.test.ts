@@ -55,9 +55,9 @@ describe.skipIf(chromiumMissing)('live mode', () => {
     let l = await live();
     expect(l).toMatchObject({ on: true, input: 'clip', method: 'tdcn', latencyFrames: 40, engine: 'step' });
     expect(l.latencyMs).toBeCloseTo(1333.3, 0);
-    // the frame on screen is 40 behind the newest source frame (give or take the answers in flight)
+    // each output comes with the push of the frame 40 later; on screen it trails at least that (answers in flight)
+    expect(l.lagFrames).toBe(40);
     expect(l.framesIn - 1 - l.shownIndex).toBeGreaterThanOrEqual(40);
-    expect(l.framesIn - 1 - l.shownIndex).toBeLessThanOrEqual(44);
     expect(l.retargeted.length).toBe(66);
     expect(l.retargeted.every(Number.isFinite)).toBe(true);
     expect(l.medianMs).toBeGreaterThan(0);
@@ -74,7 +74,7 @@ describe.skipIf(chromiumMissing)('live mode', () => {
     await waitLive('l.latencyFrames === 0 && l.framesOut > 10');
     l = await live();
     expect(l.latencyMs).toBe(0);
-    expect(l.framesIn - 1 - l.shownIndex).toBeLessThanOrEqual(4);
+    expect(l.lagFrames).toBe(0);
     expect(await rec.page.textContent('#live-info')).toMatch(/latency 0 frames \(0 ms\)/);
 
     await rec.page.uncheck('#live-toggle');

@@ -67,6 +67,11 @@ export interface LiveReport {
   framesOut: number;
   /** The input frame the retargeted pose on screen belongs to (-1: none yet). */
   shownIndex: number;
+  /**
+   * For the newest push answered with a frame: input frames pushed by then minus 1 minus the frame's index,
+   * i.e. the latency the stream really had (null before). What is on screen may trail further on a slow page.
+   */
+  lagFrames: number | null;
   medianMs: number | null;
   p99Ms: number | null;
   roundTripMedianMs: number | null;
@@ -95,6 +100,8 @@ export class LiveMode {
   private framesIn = 0;
   private framesOut = 0;
   private shownIndex = -1;
+  private answered = 0;
+  private lag: number | null = null;
   private shown: Float32Array = new Float32Array(0);
   private pushMs: number[] = [];
   private roundTrip: number[] = [];
@@ -169,7 +176,7 @@ export class LiveMode {
     return {
       on: this.on, input: this.input, method: this.host.method(), lookahead: Number(this.el.lookahead.value),
       latencyFrames: this.latency, latencyMs: this.latency === null ? null : (this.latency / this.fps) * 1000, engine: this.engine,
-      framesIn: this.framesIn, framesOut: this.framesOut, shownIndex: this.shownIndex,
+      framesIn: this.framesIn, framesOut: this.framesOut, shownIndex: this.shownIndex, lagFrames: this.lag,
       medianMs: s?.median ?? null, p99Ms: s?.p99 ?? null, roundTripMedianMs: s?.rt ?? null, samples: this.pushMs.length,
       message: this.el.message.hidden ? '' : this.el.message.textContent ?? '', retargeted: Array.from(this.shown),
     };
@@ -190,8 +197,9 @@ export class LiveMode {
     this.fps = fps;
     this.sourceSkel = source;
     this.targetSkel = target;
-    this.framesIn = this.framesOut = 0;
+    this.framesIn = this.framesOut = this.answered = 0;
     this.shownIndex = -1;
+    this.lag = null;
     this.pushMs = [];
     this.roundTrip = [];
     this.sentAt = [];
@@ -229,7 +237,8 @@ export class LiveMode {
     const t0 = this.sentAt.shift();
     if (t0 !== undefined) keep(this.roundTrip, performance.now() - t0);
     keep(this.pushMs, ms);
-    if (f) this.showOut(f);
+    this.answered++;
+    if (f) { this.lag = this.answered - 1 - f.index; this.showOut(f); }
     this.renderSoon();
   }
 
@@ -303,7 +312,7 @@ export class LiveMode {
       // the end: again from the first frame, a new clip for the stream
       this.stream!.reset();
       this.clipFrame = 0;
-      this.framesIn = this.framesOut = 0;
+      this.framesIn = this.framesOut = this.answered = 0;
       this.shownIndex = -1;
       this.draining = false;
       this.flushArrived = false;
