@@ -28,7 +28,11 @@ let modelUrl = '';
 let wasmPaths = '';
 let streamBundle: { url: string; bundle: Promise<ModelBundle> } | null = null;
 /** The live stream (one at a time). */
-let live: { id: number; stream: Promise<StreamRetargeter>; chain: Promise<void> } | null = null;
+let live: {
+  id: number; stream: Promise<StreamRetargeter>; chain: Promise<void>;
+  /** Calls queued and not yet run, and the answers to pushes not yet posted. */
+  queued: number; frames: (PackedStreamFrame | null)[]; ms: number[]; transfer: Transferable[];
+} | null = null;
 
 function post(msg: FromWorker, transfer: Transferable[] = []): void {
   scope.postMessage(msg, transfer);
@@ -157,7 +161,7 @@ function streamStart(msg: Extract<ToWorker, { type: 'stream-start' }>): void {
     const bundle = await streamBundle.bundle.catch((e: unknown) => { streamBundle = null; throw e; });
     return createStreamRetargeter({ bundle, source, target, lookahead: msg.lookahead, wasmPaths });
   })();
-  live = { id: msg.id, stream, chain: stream.then(() => undefined, () => undefined) };
+  live = { id: msg.id, stream, chain: stream.then(() => undefined, () => undefined), queued: 0, frames: [], ms: [], transfer: [] };
   stream.then(
     (s) => post({ type: 'stream-ready', id: msg.id, latencyFrames: s.latencyFrames, engine: s.engine }),
     (e: unknown) => post({ type: 'stream-error', id: msg.id, message: e instanceof Error ? e.message : String(e) }),
@@ -170,7 +174,18 @@ type StreamCall = Extract<ToWorker, { type: 'stream-push' | 'stream-flush' | 'st
 function streamCall(msg: StreamCall): void {
   if (live?.id !== msg.id) return; // an older stream's message
   const mine = live;
-  mine.chain = mine.chain.then(() => runStreamCall(msg, mine));
+  mine.queued++;
+  mine.chain = mine.chain.then(() => runStreamCall(msg, mine)).finally(() => {
+    mine.queued--;
+    if (mine.queued === 0) postAnswers(mine);
+  });
+}
+
+/** The answers gathered so far, in one message (when no call waits, or before a flush's frames). */
+function postAnswers(mine: NonNullable<typeof live>): void {
+  if (!mine.frames.length) return;
+  post({ type: 'stream-frames', id: mine.id, frames: mine.frames, ms: mine.ms }, mine.transfer);
+  mine.frames = []; mine.ms = []; mine.transfer = [];
 }
 
 async function runStreamCall(msg: StreamCall, mine: NonNullable<typeof live>): Promise<void> {
@@ -179,10 +194,10 @@ async function runStreamCall(msg: StreamCall, mine: NonNullable<typeof live>): P
     if (msg.type === 'stream-push') {
       const t0 = performance.now();
       const f = await s.push({ rotations: msg.rotations, root: msg.root });
-      const ms = performance.now() - t0;
-      const transfer: Transferable[] = [];
-      post({ type: 'stream-frame', id: msg.id, frame: f ? packFrame(f, transfer) : null, ms }, transfer);
+      mine.ms.push(performance.now() - t0);
+      mine.frames.push(f ? packFrame(f, mine.transfer) : null);
     } else if (msg.type === 'stream-flush') {
+      postAnswers(mine);
       const transfer: Transferable[] = [];
       const frames = (await s.flush()).map((f) => packFrame(f, transfer));
       post({ type: 'stream-flushed', id: msg.id, frames }, transfer);

@@ -207,7 +207,7 @@ export class LiveMode {
     this.host.begin(source, target);
     const lookahead = method === 'copy' ? 0 : Math.min(Number(this.el.lookahead.value), this.host.model()?.padRight ?? 0);
     const stream = this.host.client.startStream({ method, source, target, lookahead }, {
-      onFrame: (f, ms) => this.onFrame(f, ms),
+      onFrames: (frames, ms) => this.onFrames(frames, ms),
       onFlushed: (frames) => { this.flushed.push(...frames); this.flushArrived = true; },
       onError: (m) => this.say(`Live: the stream failed: ${m}`),
     });
@@ -233,12 +233,19 @@ export class LiveMode {
     this.host.showSource(this.positions(this.sourceSkel!, frame.rotations, frame.root));
   }
 
-  private onFrame(f: PackedStreamFrame | null, ms: number): void {
-    const t0 = this.sentAt.shift();
-    if (t0 !== undefined) keep(this.roundTrip, performance.now() - t0);
-    keep(this.pushMs, ms);
-    this.answered++;
-    if (f) { this.lag = this.answered - 1 - f.index; this.showOut(f); }
+  /** Answers from the worker: the statistics take each one; the newest output frame is drawn. */
+  private onFrames(frames: (PackedStreamFrame | null)[], ms: number[]): void {
+    const now = performance.now();
+    let newest: PackedStreamFrame | null = null;
+    for (let i = 0; i < frames.length; i++) {
+      const t0 = this.sentAt.shift();
+      if (t0 !== undefined) keep(this.roundTrip, now - t0);
+      keep(this.pushMs, ms[i]);
+      this.answered++;
+      const f = frames[i];
+      if (f) { this.lag = this.answered - 1 - f.index; this.framesOut++; newest = f; }
+    }
+    if (newest) { this.framesOut--; this.showOut(newest); }
     this.renderSoon();
   }
 

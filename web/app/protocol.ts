@@ -52,8 +52,12 @@ export type FromWorker =
   | { type: 'result'; id: number; motion: PackedMotion; backend: Backend; ms: number }
   | { type: 'error'; id: number; message: string; aborted: boolean }
   | { type: 'stream-ready'; id: number; latencyFrames: number; engine: string }
-  /** The answer to one push: the frame it completed (null while the latency fills) and the push's time in the worker (ms). */
-  | { type: 'stream-frame'; id: number; frame: PackedStreamFrame | null; ms: number }
+  /**
+   * The answers to the pushes run since the last such message, in order (one message for a burst of pushes: a
+   * page whose thread is slow reads one message per rendered frame): for each, the frame it completed (null
+   * while the latency fills) and the push's time in the worker (ms).
+   */
+  | { type: 'stream-frames'; id: number; frames: (PackedStreamFrame | null)[]; ms: number[] }
   | { type: 'stream-flushed'; id: number; frames: PackedStreamFrame[] }
   | { type: 'stream-error'; id: number; message: string };
 

@@ -28,8 +28,11 @@ export interface WorkerInfo { modelName: string; fps: number; backend: Backend; 
 
 /** What a live stream tells its owner (web/app/live.ts). */
 export interface StreamHandlers {
-  /** The answer to one push, in push order: the output frame it completed (null while the latency fills), the push's time in the worker (ms). */
-  onFrame(frame: PackedStreamFrame | null, ms: number): void;
+  /**
+   * The answers to pushes, in push order (several at once after a burst): the output frame each completed
+   * (null while the latency fills) and each push's time in the worker (ms).
+   */
+  onFrames(frames: (PackedStreamFrame | null)[], ms: number[]): void;
   onFlushed(frames: PackedStreamFrame[]): void;
   onError(message: string): void;
 }
@@ -190,7 +193,7 @@ export class RetargetClient {
         if (s) s.ready = null;
         break;
       }
-      case 'stream-frame': this.streams.get(msg.id)?.handlers.onFrame(msg.frame, msg.ms); break;
+      case 'stream-frames': this.streams.get(msg.id)?.handlers.onFrames(msg.frames, msg.ms); break;
       case 'stream-flushed': this.streams.get(msg.id)?.handlers.onFlushed(msg.frames); break;
       case 'stream-error': {
         const s = this.streams.get(msg.id);
