@@ -55,9 +55,10 @@ const USAGE = `usage:
   tdcn-retarget canonical SRC --out OUT.json [--units U]
   tdcn-retarget canonical SRC... --out-dir DIR [--jobs N] [--units U]   (DIR/<stem>.json each; a JSON line per file on stdout)
   tdcn-retarget presets
-  tdcn-retarget stream --target TGT.bvh|PRESET [--model default|cmu|DIR] [--lookahead N] [--method tdcn|copy] [--units U] [--quiet]
+  tdcn-retarget stream --target TGT.bvh|PRESET [--model default|cmu|DIR] [--lookahead N] [--method tdcn|copy] [--clean-feet] [--units U] [--quiet]
                        (a BVH on stdin, read as it arrives -> the target's BVH on stdout frame by frame, N frames
-                        behind (default 40); a bad frame line: one stderr line, the last good pose is used)`;
+                        behind (default 40); a bad frame line: one stderr line, the last good pose is used;
+                        --clean-feet: the online foot clean-up, within the same latency)`;
 
 
 

@@ -1,5 +1,5 @@
 /**
- * `tdcn-retarget stream --target T [--model default|DIR] [--lookahead N] [--method tdcn|copy] [--units U] [--quiet]`:
+ * `tdcn-retarget stream --target T [--model default|DIR] [--lookahead N] [--method tdcn|copy] [--clean-feet] [--units U] [--quiet]`:
  * a BVH on standard input, read as it arrives (the HIERARCHY and MOTION header, then one frame line at a time;
  * `Frames:` may be 0 for a live feed), the target's BVH on standard output as it goes: its header first (with the
  * input's `Frames:`, 0 when that was 0), then one frame line per input frame once the latency (`--lookahead`,
@@ -13,7 +13,8 @@
  *
  * The network runs at the model's frame rate (30 fps): a source within 0.1% of it (a Frame Time of 0.033333) is
  * taken as 30 fps; any other rate is refused (retarget the whole file with `retarget`, which resamples).
- * `--method copy` streams the classical copy at any rate, with no latency.
+ * `--method copy` streams the classical copy at any rate, with no latency. `--clean-feet`: the online foot
+ * clean-up (src/retarget/cleanfeet-online.ts), within the same latency (for the copy: `--lookahead`, default 0).
  */
 import type { Readable, Writable } from 'node:stream';
 import { parseArgs } from 'node:util';
@@ -91,7 +92,7 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
       args: argv, allowPositionals: false, strict: true,
       options: {
         target: { type: 'string', short: 't' }, model: { type: 'string' }, lookahead: { type: 'string' }, method: { type: 'string' },
-        units: { type: 'string' }, quiet: { type: 'boolean', short: 'q' },
+        units: { type: 'string' }, quiet: { type: 'boolean', short: 'q' }, 'clean-feet': { type: 'boolean' },
       },
     });
   } catch (e) {
@@ -145,13 +146,13 @@ export async function cmdStream(argv: string[], io: StreamIo = { input: process.
           return 1;
         }
         if (fps !== mf && !values.quiet) say(`Frame Time ${dims.frameTime} (${+fps.toPrecision(6)} fps) taken as the model's ${mf} fps`);
-        stream = await createStreamRetargeter({ bundle, source: first.clip.skeleton, target: target.skeleton, lookahead });
+        stream = await createStreamRetargeter({ bundle, source: first.clip.skeleton, target: target.skeleton, lookahead, cleanFeet: !!values['clean-feet'] });
       } else {
-        stream = createCopyStream({ source: first.clip.skeleton, target: target.skeleton });
+        stream = createCopyStream({ source: first.clip.skeleton, target: target.skeleton, fps, lookahead, cleanFeet: !!values['clean-feet'] });
       }
       writer = new BvhFrameWriter(target, fps, declared);
       io.output.write(writer.header + '\n');
-      if (!values.quiet) say(`${method}, latency ${stream.latencyFrames} frames${bundle ? `, ${stream.engine} engine` : ''}, target ${target.name}`);
+      if (!values.quiet) say(`${method}, latency ${stream.latencyFrames} frames${bundle ? `, ${stream.engine} engine` : ''}${values['clean-feet'] ? ', feet cleaned online' : ''}, target ${target.name}`);
       continue;
     }
     if (line.trim() === '') continue;

@@ -85,6 +85,14 @@ function selectRank(values: Float32Array | Float64Array, q: number): number {
   return values[k];
 }
 
+/**
+ * The contact rule of one joint at one frame: its speed (cm/s, 3D) below {@link CONTACT_SPEED} heights per second
+ * and its height above its floor (cm) below {@link CONTACT_HEIGHT} heights; `H` the character's height (cm).
+ */
+export function isContact(speedCmPerS: number, aboveFloorCm: number, H: number): boolean {
+  return speedCmPerS / H < CONTACT_SPEED && aboveFloorCm < CONTACT_HEIGHT * H;
+}
+
 /** Foot contacts `[F, 4]` (LeftFoot, LeftToeBase, RightFoot, RightToeBase) of a clip of the canonical joints. */
 export function footContacts(positions: Float32Array, H: number, fps: number, J = CANONICAL_JOINTS.length): Uint8Array {
   return contactsAt(positions, J, FOOT_JOINT_INDEX, H, fps);
@@ -103,11 +111,7 @@ export function contactsAt(positions: Float32Array, J: number, joints: readonly 
     for (let f = 0; f < F; f++) ys[f] = positions[(f * J + j) * 3 + 1];
     scratch.set(ys);
     const floor = F ? selectRank(scratch, FLOOR_PERCENTILE) : 0;
-    for (let f = 0; f < F; f++) {
-      const slow = speedAt(positions, J, F, j, f, fps, false) / H < CONTACT_SPEED;
-      const low = ys[f] - floor < CONTACT_HEIGHT * H;
-      out[f * 4 + k] = slow && low ? 1 : 0;
-    }
+    for (let f = 0; f < F; f++) out[f * 4 + k] = isContact(speedAt(positions, J, F, j, f, fps, false), ys[f] - floor, H) ? 1 : 0;
   }
   return out;
 }

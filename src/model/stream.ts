@@ -20,13 +20,15 @@
  * frame when `lookahead = padRight`; for a smaller lookahead, frame f is produced when frame f + lookahead arrives,
  * with frames after it replaced by copies of the newest one (batch inference pads the clip's end the same way),
  * so the last `lookahead` frames (made at `flush`) equal batch and earlier ones differ where the motion's future
- * differs from a held pose. Memory is fixed: a ring of `receptiveField` feature frames (window engine) or the step
+ * differs from a held pose. With `cleanFeet` the online foot clean-up (src/retarget/cleanfeet-online.ts) holds
+ * min(lookahead, 18) frames of the output and the network gets the rest of the lookahead. Memory is fixed: a ring of `receptiveField` feature frames (window engine) or the step
  * graph's state tensors, whatever the number of frames pushed.
  */
 import { FEATURE_JOINTS, INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, rootScale } from './features.js';
 import type { ModelBundle } from './bundle.js';
 import { configureOrt, createSession, loadOrt, type Backend, type ModelSession } from './session.js';
 import { copyRetarget } from '../retarget/copy.js';
+import { createOnlineCleanFeet, onlineCleanFeetUsefulHold, type OnlineCleanFeet, type OnlineCleanFeetOptions } from '../retarget/cleanfeet-online.js';
 import type { Motion, Skeleton } from '../types.js';
 
 /** One frame of canonical motion: local rotations `[22 * 4]` (w, x, y, z; the root's global) and the root `[3]` cm. */
@@ -58,6 +60,11 @@ export interface StreamRetargeterOptions {
   numThreads?: number;
   /** `ort.env.wasm.wasmPaths` (before the first session only). */
   wasmPaths?: string | Record<string, string>;
+  /**
+   * The online foot clean-up (src/retarget/cleanfeet-online.ts; true for the defaults): it holds `holdFrames`
+   * frames (default min(lookahead, 18)) taken out of the lookahead, so `latencyFrames` stays the lookahead.
+   */
+  cleanFeet?: boolean | OnlineCleanFeetOptions;
 }
 
 /** How the network is run per push (module comment). */
@@ -75,7 +82,7 @@ export interface StreamRetargeter {
   flush(): Promise<StreamOutputFrame[]>;
   /** Forget the clip (origin, state, frame count): the next push starts a new one. */
   reset(): Promise<void>;
-  /** Frames between a frame pushed and the output it completes: the lookahead. */
+  /** Frames between a frame pushed and the output it completes: the lookahead (with `cleanFeet`, its hold where that is larger). */
   readonly latencyFrames: number;
   /** The engine in use. */
   readonly engine: StreamEngine | 'copy';
@@ -268,14 +275,32 @@ export async function createStreamRetargeter(options: StreamRetargeterOptions): 
     throw new Error(`createStreamRetargeter: the bundle has no step graph loaded (model.json "stream" and loadBundle(dir, { stream: true })); ` +
       "use engine 'window' or run python -m training export-stream");
   }
+  // The clean-up's hold comes out of the lookahead: the network gets the rest (feetPlan).
+  const { hold, net, feet } = feetPlan(options.cleanFeet, lookahead, meta.fps, source, target);
   await configureOrt({ numThreads: options.numThreads, wasmPaths: options.wasmPaths });
   const codec = new FrameCodec(bundle, source, target);
-  const eng = engine === 'step' ? await stepEngine(bundle, lookahead) : await windowEngine(bundle, lookahead, options.numThreads, options.wasmPaths);
-  return wrap(engine, lookahead, engine === 'step' ? 1 + meta.padRight - lookahead : meta.padLeft + meta.padRight + 1, {
+  const eng = engine === 'step' ? await stepEngine(bundle, net) : await windowEngine(bundle, net, options.numThreads, options.wasmPaths);
+  return wrap(engine, net + hold, engine === 'step' ? 1 + meta.padRight - net : meta.padLeft + meta.padRight + 1, {
     encode: (f) => codec.encode(f),
     decode: (y, i) => codec.decode(y, i),
     reset: () => codec.reset(),
-  }, eng);
+  }, eng, feet);
+}
+
+/**
+ * How a stream with `lookahead` frames of latency splits it with the online foot clean-up: `hold` frames held
+ * by the clean-up (default min(lookahead, its useful hold); more than the lookahead adds latency), `net` the
+ * network's (or the copy's) lookahead, and the filter (null without the clean-up).
+ */
+function feetPlan(cleanFeet: boolean | OnlineCleanFeetOptions | undefined, lookahead: number, fps: number, source: Skeleton, target: Skeleton):
+  { hold: number; net: number; feet: OnlineCleanFeet | null } {
+  if (!cleanFeet) return { hold: 0, net: lookahead, feet: null };
+  const options: OnlineCleanFeetOptions = cleanFeet === true ? {} : { ...cleanFeet };
+  const hold = options.holdFrames ?? Math.min(lookahead, onlineCleanFeetUsefulHold(fps, options));
+  if (!Number.isInteger(hold) || hold < 0) throw new RangeError(`stream: cleanFeet.holdFrames must be an integer >= 0, got ${hold}`);
+  delete options.holdFrames;
+  const net = Math.max(0, lookahead - hold);
+  return { hold, net, feet: createOnlineCleanFeet({ source, target, fps, hold, lead: net, options }) };
 }
 
 interface Codec {
@@ -284,7 +309,7 @@ interface Codec {
   reset(): void;
 }
 
-function wrap(engine: StreamEngine | 'copy', lookahead: number, perPush: number, codec: Codec, eng: Engine): StreamRetargeter {
+function wrap(engine: StreamEngine | 'copy', latency: number, perPush: number, codec: Codec, eng: Engine, feet: OnlineCleanFeet | null): StreamRetargeter {
   const serial = queue();
   let n = 0; // frames pushed
   let next = 0; // next output frame
@@ -294,21 +319,20 @@ function wrap(engine: StreamEngine | 'copy', lookahead: number, perPush: number,
     if (disposed) throw new Error('stream: this stream retargeter has been disposed');
   };
   return {
-    latencyFrames: lookahead,
+    latencyFrames: latency,
     engine,
     backend: 'wasm',
     networkFramesPerPush: perPush,
     push(frame) {
-      const m = n;
-      checkFrame(frame, m);
+      checkFrame(frame, n);
       const copy: StreamFrame = { rotations: Float32Array.from(frame.rotations), root: Float32Array.from(frame.root) };
       return serial(async () => {
         alive();
         if (flushed) throw new Error('stream: push after flush; call reset() to start a new clip');
-        n++;
+        const m = n++; // counted when it runs: pushes not awaited are queued in call order
         const y = await eng.push(codec.encode(copy), m);
-        if (!y) return null;
-        return codec.decode(y, next++);
+        const out = y ? codec.decode(y, next++) : null;
+        return feet ? feet.push(copy, out) : out;
       });
     },
     flush() {
@@ -317,7 +341,8 @@ function wrap(engine: StreamEngine | 'copy', lookahead: number, perPush: number,
         if (flushed || n === 0) return [];
         flushed = true;
         const ys = await eng.flush(n, next);
-        return ys.map((y) => codec.decode(y, next++));
+        const outs = ys.map((y) => codec.decode(y, next++));
+        return feet ? feet.flush(outs) : outs;
       });
     },
     reset() {
@@ -325,6 +350,7 @@ function wrap(engine: StreamEngine | 'copy', lookahead: number, perPush: number,
         alive();
         eng.reset();
         codec.reset();
+        feet?.reset();
         n = 0;
         next = 0;
         flushed = false;
@@ -340,12 +366,28 @@ function wrap(engine: StreamEngine | 'copy', lookahead: number, perPush: number,
   };
 }
 
+/** Options of {@link createCopyStream}. */
+export interface CopyStreamOptions {
+  source: Skeleton;
+  target: Skeleton;
+  /** Frames per second of the frames pushed (the clean-up's durations; default 30). */
+  fps?: number;
+  /** Frames of latency the caller accepts (default 0); used with `cleanFeet` only (the copy itself needs none). */
+  lookahead?: number;
+  /** The online foot clean-up, as {@link StreamRetargeterOptions.cleanFeet}: the latency is then the lookahead (or the hold where larger). */
+  cleanFeet?: boolean | OnlineCleanFeetOptions;
+}
+
 /**
- * The classical copy (`copyRetarget`) as a stream: latency 0, no network; the root is scaled about the first
- * frame's horizontal position, as the batch copy does.
+ * The classical copy (`copyRetarget`) as a stream: latency 0 (with `cleanFeet`, the lookahead), no
+ * network; the root is scaled about the first frame's horizontal position, as the batch copy does.
+ * @throws RangeError for a lookahead that is not an integer >= 0
  */
-export function createCopyStream(options: { source: Skeleton; target: Skeleton }): StreamRetargeter {
+export function createCopyStream(options: CopyStreamOptions): StreamRetargeter {
   const { source, target } = options;
+  const lookahead = options.lookahead ?? 0;
+  if (!Number.isInteger(lookahead) || lookahead < 0) throw new RangeError(`createCopyStream: lookahead must be an integer >= 0, got ${lookahead}`);
+  const { hold, net, feet } = feetPlan(options.cleanFeet, lookahead, options.fps ?? 30, source, target);
   let first: Float32Array | null = null;
   const codec: Codec = {
     encode: (f) => {
@@ -367,11 +409,22 @@ export function createCopyStream(options: { source: Skeleton; target: Skeleton }
     },
     reset: () => { first = null; },
   };
+  // With the clean-up, the copy is delayed by the lookahead it does not hold, so the clean-up sees that much of
+  // the source's future (its floor and contacts), as behind a network.
+  const delay = feet ? net : 0;
+  const ring: Float32Array[] = new Array(delay + 1);
   const eng: Engine = {
-    push: async (x) => x,
-    flush: async () => [],
+    push: async (x, m) => {
+      ring[m % (delay + 1)] = x;
+      return m >= delay ? ring[(m - delay) % (delay + 1)] : null;
+    },
+    flush: async (T, from) => {
+      const out: Float32Array[] = [];
+      for (let f = Math.max(0, from); f < T; f++) out.push(ring[f % (delay + 1)]);
+      return out;
+    },
     reset: () => undefined,
     release: async () => undefined,
   };
-  return wrap('copy', 0, 0, codec, eng);
+  return wrap('copy', delay + hold, 0, codec, eng, feet);
 }
