@@ -83,8 +83,9 @@ export {
 } from './model/retargeter.js';
 export {
   createStreamRetargeter, createCopyStream,
-  type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions,
+  type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions, type CopyStreamOptions,
 } from './model/stream.js';
+export type { OnlineCleanFeetOptions } from './retarget/cleanfeet-online.js';
 
 // Metrics (docs/ARCHITECTURE.md, "Metric definitions").
 export {
