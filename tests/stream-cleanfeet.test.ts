@@ -161,6 +161,28 @@ describe('stream clean-up: state', () => {
   }, 60_000);
 });
 
+describe('stream clean-up: fixed memory', () => {
+  it('30,000 frames through the copy stream with the clean-up: the heap does not grow with the count', async () => {
+    const { setFlagsFromString } = await import('node:v8');
+    const { runInNewContext } = await import('node:vm');
+    setFlagsFromString('--expose_gc');
+    const gc = runInNewContext('gc') as () => void;
+    const m = clip30('test.bvh', 3000);
+    const tg = presetRig('child').skeleton;
+    const s = createCopyStream({ source: m.skeleton, target: tg, lookahead: 40, cleanFeet: true });
+    const heap: number[] = [];
+    let out = 0;
+    for (let k = 0; k < 30_000; k++) {
+      if (await s.push(frameAt(m, k % 3000))) out++;
+      if (k % 3000 === 2999) { gc(); heap.push(process.memoryUsage().heapUsed); }
+    }
+    expect(out).toBe(30_000 - 40);
+    console.log(`heap after 6000..30000 frames: ${heap.slice(1).map((h) => (h / 2 ** 20).toFixed(1)).join(' ')} MiB`);
+    expect(heap[heap.length - 1] - heap[1]).toBeLessThan(2 * 2 ** 20); // kept per frame, the outputs alone would be 11 MB
+    expect((await s.flush()).length).toBe(40);
+  }, 300_000);
+});
+
 describe('tdcn-retarget stream --clean-feet', () => {
   it('copy with --lookahead 20: every frame out, feet on or above the floor, a bad line reported and held', () => {
     const t = readFileSync(dataFile('test.bvh'), 'utf8').split(/\r?\n/);

@@ -168,7 +168,8 @@ function reason(e: unknown): string {
   return msg.split('\n')[0];
 }
 
-function sameSkeleton(a: Skeleton, b: Skeleton, tol = 1e-3): boolean {
+/** Whether two canonical skeletons have the same offsets (cm, to `tol`) below the root. */
+export function sameSkeleton(a: Skeleton, b: Skeleton, tol = 1e-3): boolean {
   if (a.offsets.length !== b.offsets.length) return false;
   for (let i = 3; i < a.offsets.length; i++) if (Math.abs(a.offsets[i] - b.offsets[i]) > tol) return false;
   return true;

@@ -7,7 +7,8 @@
  *                               [--targets child,tall,...] [--json out.json]
  *
  * Every BVH file of the folder (read by importMotion; the first --max-frames (300) frames at 30 fps: a clip within
- * 0.1 % of 30 fps is taken as 30, any other is resampled) onto every preset target (its own skeleton left out),
+ * 0.1 % of 30 fps is taken as 30, any other is resampled) onto every preset target (but its own skeleton, as
+ * `npm run evaluate`),
  * by the copy (createCopyStream) and the network (createStreamRetargeter, step engine), each at every lookahead:
  * - offline: the batch result (copyRetarget / the network's `retarget`) through cleanFeet with the source's
  *   contacts (retargetMotion's `cleanFeet`);
@@ -24,7 +25,7 @@ import {
   TARGET_PRESETS, createCopyStream, createRetargeter, createStreamRetargeter, footContacts, footSkate, height, hipHeight, importMotion, loadBundle,
   motionPositions, presetRig, resampleMotion, retargetMotion, targetFloor, type Motion, type Skeleton, type StreamRetargeter,
 } from '../../src/index.js';
-import { modelDirOf } from './evaluate.js';
+import { modelDirOf, sameSkeleton } from './evaluate.js';
 
 const { values } = parseArgs({
   options: {
@@ -73,7 +74,7 @@ for (const file of files) {
   const contacts = footContacts(sp, height(c.skeleton), c.fps);
   for (const tname of targets) {
     const rig = presetRig(tname);
-    if (rig.name === src.rig.name) continue;
+    if (sameSkeleton(rig.skeleton, c.skeleton)) continue; // as npm run evaluate
     const tg = rig.skeleton;
     const floorT = targetFloor(sp, hipHeight(tg) / hipHeight(c.skeleton));
     for (const method of ['copy', 'tdcn'] as const) {
@@ -96,7 +97,7 @@ for (const file of files) {
 }
 
 const f2 = (x: number) => x.toFixed(2), f3 = (x: number) => x.toFixed(3);
-console.log(`${files.length} clips x ${targets.length} presets (own skeleton left out), first ${MAX} frames at 30 fps, model ${modelDirOf(values.model)}\n`);
+console.log(`${files.length} clips x ${targets.length} presets (a clip's own skeleton left out: ${rows.length / 2 / LOOKAHEADS.length} pairs), first ${MAX} frames at 30 fps, model ${modelDirOf(values.model)}\n`);
 console.log('| method | lookahead | latency (frames) | pairs | foot skate online / offline (cm/s) | ratio of means | worst pair ratio | worst depth below floor online / offline (cm) | online from frame 1 on (cm) |');
 console.log('|---|---|---|---|---|---|---|---|---|');
 for (const method of ['copy', 'tdcn']) {
