@@ -71,6 +71,7 @@ cleanBox.addEventListener('change', () => {
   // The results of this source and target run through the pipeline again, with the clean-up (the network's answer is remembered).
   if (cleanBox.checked) for (const m of state.uncleaned()) void runMethod(state.currentGeneration, m);
   refreshView();
+  live.restart(); // live: the same input, with or without the online clean-up
 });
 /** The page's state (app/state.ts): everything below reads it and changes it there. */
 const state = new PageState({ ...methods.state, cleanFeet: cleanBox.checked });
@@ -655,6 +656,7 @@ const live = new LiveMode({
   client,
   model: () => modelInfo,
   method: () => state.view.method,
+  cleanFeet: () => state.view.cleanFeet,
   target: () => state.targetRig?.skeleton ?? null,
   clip: () => state.source?.source.clip ?? null,
   begin(source, target) {
@@ -669,7 +671,7 @@ const live = new LiveMode({
     document.body.dataset.shown = 'live';
     renderLegend($('#legend'), [
       { color: css(COLORS.source), label: 'Source · live', detail: '' },
-      { color: css(COLORS.retargeted), label: `Retargeted · live · ${METHOD_LABEL[state.view.method]}`, detail: state.targetRig?.name.replace(/^preset:/, '') ?? '' },
+      { color: css(COLORS.retargeted), label: `Retargeted · live · ${METHOD_LABEL[state.view.method]}${state.view.cleanFeet ? ' · feet cleaned' : ''}`, detail: state.targetRig?.name.replace(/^preset:/, '') ?? '' },
     ]);
   },
   showSource(p) {

@@ -154,12 +154,12 @@ function streamStart(msg: Extract<ToWorker, { type: 'stream-start' }>): void {
   const stream = (async () => {
     if (old) await (await old.stream.catch(() => null))?.dispose();
     const source = unpackSkeleton(msg.source), target = unpackSkeleton(msg.target);
-    if (msg.method === 'copy') return createCopyStream({ source, target });
+    if (msg.method === 'copy') return createCopyStream({ source, target, fps: msg.fps, lookahead: msg.lookahead, cleanFeet: msg.cleanFeet });
     if (!retargeter) throw new Error('the model is not loaded');
     await retargeter;
     if (streamBundle?.url !== modelUrl) streamBundle = { url: modelUrl, bundle: loadBundle(modelUrl, { stream: true }) };
     const bundle = await streamBundle.bundle.catch((e: unknown) => { streamBundle = null; throw e; });
-    return createStreamRetargeter({ bundle, source, target, lookahead: msg.lookahead, wasmPaths });
+    return createStreamRetargeter({ bundle, source, target, lookahead: msg.lookahead, cleanFeet: msg.cleanFeet, wasmPaths });
   })();
   live = { id: msg.id, stream, chain: stream.then(() => undefined, () => undefined), queued: 0, frames: [], ms: [], transfer: [] };
   stream.then(

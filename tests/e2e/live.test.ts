@@ -2,7 +2,7 @@
  * The page's live mode in Chromium (WASM inference, WebGL2 renderer), with the default model:
  *  - the loaded sample played as a stream: the stated latency (frames and ms), the per-frame times shown, the
  *    retargeted frame on screen `latency` frames behind the newest source frame; lookahead 0 follows at once;
- *    leaving live mode brings back what was loaded;
+ *    "Clean feet" runs the online foot clean-up on the stream; leaving live mode brings back what was loaded;
  *  - a WebSocket feed served by this test on 127.0.0.1 (src/cli/ws-server.ts, the server of `stream --serve`):
  *    the header, 40 good frames, a bad line, then nothing: the page names the bad frame and then the stop, the
  *    pose stays, and it equals the library's stream retargeter in Node on the same frames (the bad one replaced
@@ -76,6 +76,15 @@ describe.skipIf(chromiumMissing)('live mode', () => {
     expect(l.latencyMs).toBe(0);
     expect(l.lagFrames).toBe(0);
     expect(await rec.page.textContent('#live-info')).toMatch(/latency 0 frames \(0 ms\)/);
+
+    // "Clean feet" while live: the same clip through the stream with the online foot clean-up
+    await rec.page.check('#clean-feet');
+    await waitLive('l.cleanFeet && l.latencyFrames !== null && l.framesOut > 10');
+    l = await live();
+    expect(l.retargeted.every(Number.isFinite)).toBe(true);
+    expect(l.lagFrames).toBe(l.latencyFrames);
+    expect(await rec.page.textContent('#live-info')).toMatch(/feet cleaned online/);
+    await rec.page.uncheck('#clean-feet');
 
     await rec.page.uncheck('#live-toggle');
     l = await live();

@@ -41,6 +41,8 @@ export interface LiveHost {
   /** The loaded model (null while it loads or when it failed). */
   model(): WorkerInfo | null;
   method(): 'tdcn' | 'copy';
+  /** The online foot clean-up on the stream (the page's "Clean feet"). */
+  cleanFeet(): boolean;
   /** The target's canonical skeleton (the proportions applied). */
   target(): Skeleton | null;
   /** The loaded source, canonical. */
@@ -59,6 +61,7 @@ export interface LiveReport {
   on: boolean;
   input: 'clip' | 'websocket' | null;
   method: 'tdcn' | 'copy';
+  cleanFeet: boolean;
   lookahead: number;
   latencyFrames: number | null;
   latencyMs: number | null;
@@ -93,6 +96,7 @@ export class LiveMode {
   private input: 'clip' | 'websocket' | null = null;
   private stream: StreamHandle | null = null;
   private latency: number | null = null;
+  private cleanFeetOn = false;
   private engine: string | null = null;
   private fps = 30;
   private sourceSkel: Skeleton | null = null;
@@ -174,7 +178,7 @@ export class LiveMode {
   report(): LiveReport {
     const s = this.stats();
     return {
-      on: this.on, input: this.input, method: this.host.method(), lookahead: Number(this.el.lookahead.value),
+      on: this.on, input: this.input, method: this.host.method(), cleanFeet: this.cleanFeetOn, lookahead: Number(this.el.lookahead.value),
       latencyFrames: this.latency, latencyMs: this.latency === null ? null : (this.latency / this.fps) * 1000, engine: this.engine,
       framesIn: this.framesIn, framesOut: this.framesOut, shownIndex: this.shownIndex, lagFrames: this.lag,
       medianMs: s?.median ?? null, p99Ms: s?.p99 ?? null, roundTripMedianMs: s?.rt ?? null, samples: this.pushMs.length,
@@ -191,6 +195,7 @@ export class LiveMode {
     const method = this.host.method();
     if (method === 'tdcn' && !this.host.model()) { this.say('Live: the model is not loaded yet; try again in a moment, or use the copy'); return false; }
     this.stream?.stop();
+    this.cleanFeetOn = this.host.cleanFeet();
     this.on = true;
     this.el.toggle.checked = true;
     this.input = input;
@@ -206,7 +211,7 @@ export class LiveMode {
     this.latency = this.engine = null;
     this.host.begin(source, target);
     const lookahead = method === 'copy' ? 0 : Math.min(Number(this.el.lookahead.value), this.host.model()?.padRight ?? 0);
-    const stream = this.host.client.startStream({ method, source, target, lookahead }, {
+    const stream = this.host.client.startStream({ method, source, target, lookahead, fps, cleanFeet: this.host.cleanFeet() }, {
       onFrames: (frames, ms) => this.onFrames(frames, ms),
       onFlushed: (frames) => { this.flushed.push(...frames); this.flushArrived = true; },
       onError: (m) => this.say(`Live: the stream failed: ${m}`),
@@ -500,7 +505,7 @@ export class LiveMode {
       return;
     }
     const parts: string[] = [this.input === 'websocket' ? 'WebSocket feed' : 'the loaded clip'];
-    if (this.latency !== null) parts.push(`latency ${this.latency} frames (${Math.round((this.latency / this.fps) * 1000)} ms)${this.engine ? `, ${this.engine}` : ''}`);
+    if (this.latency !== null) parts.push(`latency ${this.latency} frames (${Math.round((this.latency / this.fps) * 1000)} ms)${this.engine ? `, ${this.engine}` : ''}${this.cleanFeetOn ? ', feet cleaned online' : ''}`);
     else parts.push('starting…');
     const s = this.stats();
     if (s) {

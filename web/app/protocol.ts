@@ -33,7 +33,7 @@ export type ToWorker =
    * Live mode (web/app/live.ts): a stream retargeter on the loaded model (`tdcn`, its step graph) or the copy;
    * `id` names the stream (a newer `stream-start` replaces the older one). Frames are pushed one message each.
    */
-  | { type: 'stream-start'; id: number; method: 'tdcn' | 'copy'; source: PackedSkeleton; target: PackedSkeleton; lookahead: number }
+  | { type: 'stream-start'; id: number; method: 'tdcn' | 'copy'; source: PackedSkeleton; target: PackedSkeleton; lookahead: number; fps: number; cleanFeet: boolean }
   | { type: 'stream-push'; id: number; rotations: Float32Array; root: Float32Array }
   | { type: 'stream-flush'; id: number }
   | { type: 'stream-reset'; id: number }

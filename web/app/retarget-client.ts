@@ -123,9 +123,10 @@ export class RetargetClient {
 
   /**
    * A live stream retargeter in the worker on the loaded model (`tdcn`: its step graph; or the copy), from
-   * `source` (canonical) to `target` (canonical) with `lookahead` frames of future. A newer stream replaces it.
+   * `source` (canonical) to `target` (canonical) with `lookahead` frames of future, frames at `fps`, and the
+   * online foot clean-up when `cleanFeet`. A newer stream replaces it.
    */
-  startStream(options: { method: 'tdcn' | 'copy'; source: Skeleton; target: Skeleton; lookahead: number }, handlers: StreamHandlers): StreamHandle {
+  startStream(options: { method: 'tdcn' | 'copy'; source: Skeleton; target: Skeleton; lookahead: number; fps: number; cleanFeet: boolean }, handlers: StreamHandlers): StreamHandle {
     const id = this.nextId++;
     for (const sid of this.streams.keys()) this.streams.delete(sid);
     const entry: { handlers: StreamHandlers; ready: { resolve(v: { latencyFrames: number; engine: string }): void; reject(e: Error): void } | null } = { handlers, ready: null };
@@ -133,7 +134,7 @@ export class RetargetClient {
     this.streams.set(id, entry);
     const transfer: Transferable[] = [];
     this.worker.postMessage({
-      type: 'stream-start', id, method: options.method, lookahead: options.lookahead,
+      type: 'stream-start', id, method: options.method, lookahead: options.lookahead, fps: options.fps, cleanFeet: options.cleanFeet,
       source: packSkeleton(options.source, transfer), target: packSkeleton(options.target, transfer),
     } satisfies ToWorker, transfer);
     return {
