@@ -34,11 +34,21 @@ export interface Feed {
   abort(): Promise<void>;
 }
 
+/** The server, or an error naming the port (in use, not allowed). */
+async function listen(o: Parameters<typeof startWsServer>[0]): Promise<WsServer> {
+  try {
+    return await startWsServer(o);
+  } catch (e) {
+    const code = (e as NodeJS.ErrnoException).code;
+    throw new Error(`--serve ${o.port}: ${code === 'EADDRINUSE' ? 'the port is in use on 127.0.0.1' : code === 'EACCES' ? 'not allowed to listen on this port' : (e as Error).message}`);
+  }
+}
+
 export async function startFeed(options: FeedOptions): Promise<Feed> {
   let header: string | null = null;
   let firstClient: (() => void) | null = null;
   const hadClient = new Promise<void>((r) => { firstClient = r; });
-  const server: WsServer = await startWsServer({
+  const server: WsServer = await listen({
     port: options.port,
     host: '127.0.0.1',
     onConnect: (c) => {
