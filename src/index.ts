@@ -84,8 +84,10 @@ export {
 } from './model/retargeter.js';
 export {
   createStreamRetargeter, createCopyStream,
-  type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions,
+  type StreamEngine, type StreamFrame, type StreamOutputFrame, type StreamRetargeter, type StreamRetargeterOptions, type CopyStreamOptions,
 } from './model/stream.js';
+export type { OnlineCleanFeetOptions } from './retarget/cleanfeet-online.js';
+export { openBvhFeed, isFeedHeaderEnd, type BvhFeed } from './bvh-feed.js';
 
 // Metrics (docs/ARCHITECTURE.md, "Metric definitions").
 export {
