@@ -184,7 +184,7 @@ describe('stream clean-up: fixed memory', () => {
 });
 
 describe('tdcn-retarget stream --clean-feet', () => {
-  it('copy with --lookahead 20: every frame out, feet on or above the floor, a bad line reported and held', () => {
+  it('copy with --lookahead 20: every frame out, feet within 0.5 cm of the floor or above, legs changed from the plain copy, a bad line reported and held', () => {
     const t = readFileSync(dataFile('test.bvh'), 'utf8').split(/\r?\n/);
     const ft = t.findIndex((l) => l.startsWith('Frame Time'));
     const lines = t.slice(ft + 1).filter((l) => l.trim()).slice(0, 150);
@@ -197,6 +197,17 @@ describe('tdcn-retarget stream --clean-feet', () => {
     expect(r.stderr).toMatch(/frame 30: expected \d+ values, got 7; the last good pose is used/);
     const out = importBvh(r.stdout).clip;
     expect(out.frameCount).toBe(150);
+    // the source as the stream saw it (the bad line held as the last good pose), and the output's feet against its floor
+    const held = [...lines]; held[30] = held[29];
+    const src = importBvh([...t.slice(0, ft).map((l) => (l.startsWith('Frames:') ? 'Frames: 150' : l)), 'Frame Time: 0.03333333333333333', ...held].join('\n') + '\n').clip;
+    expect(feetMetrics(src, out).depth).toBeLessThanOrEqual(0.5);
+    // and the clean-up ran: without it the frames are the plain copy's, 20 frames sooner
+    const plain = spawnSync(process.execPath, ['--import', 'tsx', join(ROOT, 'src/cli/main.ts'), 'stream', '--target', 'child', '--method', 'copy', '-q'],
+      { input, encoding: 'utf8', cwd: ROOT });
+    expect(plain.status, plain.stderr).toBe(0);
+    const raw = importBvh(plain.stdout).clip;
+    expect(raw.frameCount).toBe(150);
+    expect(Array.from(raw.rotations).some((v, i) => Math.abs(v - out.rotations[i]) > 1e-3)).toBe(true);
   }, 60_000);
 });
 
