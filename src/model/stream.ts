@@ -21,8 +21,9 @@
  * with frames after it replaced by copies of the newest one (batch inference pads the clip's end the same way),
  * so the last `lookahead` frames (made at `flush`) equal batch and earlier ones differ where the motion's future
  * differs from a held pose. With `cleanFeet` the online foot clean-up (src/retarget/cleanfeet-online.ts) holds
- * min(lookahead, 18) frames of the output and the network gets the rest of the lookahead. Memory is fixed: a ring of `receptiveField` feature frames (window engine) or the step
- * graph's state tensors, whatever the number of frames pushed.
+ * min(lookahead, 18) frames of the output and the network gets the rest of the lookahead. Memory is fixed: a
+ * ring of `receptiveField` feature frames (window engine) or the step graph's state tensors, whatever the
+ * number of frames pushed.
  */
 import { FEATURE_JOINTS, INPUT_CHANNELS, OUTPUT_CHANNELS, buildInputFeatures, decodeOutput, normaliseFeatures, rootScale } from './features.js';
 import type { ModelBundle } from './bundle.js';
