@@ -6,7 +6,9 @@
  * at most the bins between two samples' ranks, a few in practice).
  *
  * `value()` is that bin's upper edge: never below the exact quantile of the samples, at most `step` above it
- * (for samples within the histogram's range).
+ * (for samples within the histogram's range). `skipLowest` k > 0 keeps the rank at k or more once there are
+ * more than k samples, so that k glitched samples cannot set a low quantile of a few (the rule's rank is 0,
+ * the minimum, until 1 / q samples have come).
  */
 export class RunningQuantile {
   private readonly count: Uint32Array;
@@ -19,8 +21,9 @@ export class RunningQuantile {
    * @param q the quantile, 0..1
    * @param step bin width (the value's resolution)
    * @param bins bins in all; the range is bins x step about the first sample
+   * @param skipLowest the smallest rank once there are more samples (default 0: the rule's rank)
    */
-  constructor(private readonly q: number, private readonly step = 0.05, private readonly bins = 16384) {
+  constructor(private readonly q: number, private readonly step = 0.05, private readonly bins = 16384, private readonly skipLowest = 0) {
     if (!(q >= 0 && q <= 1)) throw new RangeError(`RunningQuantile: q must be in 0..1, got ${q}`);
     if (!(step > 0) || !(bins >= 2 && Number.isInteger(bins))) throw new RangeError('RunningQuantile: step must be > 0 and bins an integer >= 2');
     this.count = new Uint32Array(bins);
@@ -43,7 +46,7 @@ export class RunningQuantile {
     this.n++;
     if (this.n === 1) { this.c = i; this.below = 0; return; }
     if (i < this.c) this.below++;
-    const k = Math.floor(this.q * (this.n - 1));
+    const k = Math.max(Math.floor(this.q * (this.n - 1)), Math.min(this.skipLowest, this.n - 1));
     const cnt = this.count;
     while (this.below > k) { this.c--; this.below -= cnt[this.c]; }
     while (this.below + cnt[this.c] <= k) { this.below += cnt[this.c]; this.c++; }

@@ -123,8 +123,9 @@ export function createOnlineCleanFeet(cfg: OnlineCleanFeetConfig): OnlineCleanFe
   const CI = Math.ceil((blend + hold + lead + 4) / 2) + 3;
   const intervals: Interval[][] = [0, 1, 2, 3].map(() => Array.from({ length: CI }, () => ({ a: -1, b: -1, srcAx: 0, srcAz: 0, ownAx: 0, ownAz: 0, owned: false })));
   const nIv = new Int32Array(4); // intervals started per column (the ring's write count)
-  const floorAll = new RunningQuantile(FLOOR_PERCENTILE);
-  const floorJoint = [0, 1, 2, 3].map(() => new RunningQuantile(FLOOR_PERCENTILE));
+  // The lowest sample never sets the floor once there are two (one glitched frame, as some captures begin with).
+  const floorAll = new RunningQuantile(FLOOR_PERCENTILE, undefined, undefined, 1);
+  const floorJoint = [0, 1, 2, 3].map(() => new RunningQuantile(FLOOR_PERCENTILE, undefined, undefined, 1));
   const hingeAcc = LEGS.map(() => new Float64Array(3));
   const srcLeg = legPaths(1);
 
