@@ -227,6 +227,13 @@ describe('RunningQuantile (the running floor)', () => {
         expect(q.value() - exact).toBeLessThanOrEqual(0.05 + 1e-9);
       }
     }
+    // skipLowest 1: one low glitch does not become the floor of a few samples
+    const g = new RunningQuantile(0.05, 0.05, 16384, 1);
+    g.add(3.4); expect(g.value()).toBeCloseTo(3.45, 6);
+    g.add(6.43); expect(g.value()).toBeGreaterThanOrEqual(6.43);
+    for (let i = 0; i < 10; i++) g.add(6.5 + i * 0.01);
+    expect(g.value()).toBeGreaterThanOrEqual(6.43);
+    expect(g.value()).toBeLessThanOrEqual(6.48 + 1e-9);
     q.reset();
     expect(q.value()).toBeNaN();
     expect(() => new RunningQuantile(2)).toThrow(/q must be in 0..1/);
