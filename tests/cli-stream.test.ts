@@ -105,6 +105,17 @@ describe('tdcn-retarget stream', () => {
     expect(positionDiff(fixedOut, batch)).toBeLessThan(1); // lookahead 10 < 40: the early frames differ a little
   }, 180_000);
 
+  it('--model causal: latency 0, every frame out before the next is read; flushed, it equals retarget with the causal model', async () => {
+    const { header, lines } = source(90, 600);
+    const batch = retargetFile([...header, ...lines].join('\n') + '\n', 'causal', ['--model', 'causal']);
+    const r = await streamSlowly(['--target', 'child', '--model', 'causal'], header, lines, 0);
+    expect(r.status, r.err).toBe(0);
+    expect(r.linesOutBeforeEnd).toBe(90); // nothing waits for the future
+    expect(r.err).toMatch(/tdcn, latency 0 frames, step engine, target preset:child/);
+    expect(r.err).not.toMatch(/Removing initializer/); // the step graph has no unused constants
+    expect(positionDiff(r.out, batch)).toBeLessThan(1e-3);
+  }, 180_000);
+
   it('copy: latency 0, equals retarget --method copy', async () => {
     const { header, lines } = source(40, 50);
     const batch = retargetFile([...header, ...lines].join('\n') + '\n', 'copy', ['--method', 'copy']);

@@ -146,7 +146,7 @@ def build_stream_model(full_model, pad_left: int, pad_right: int, q_slice=(66, 1
         xin = _reference_pair(self_reference, cin, inputs, nodes, const, node)  # [2, 1, C_in]: x and x_ref
     h = act(ring_conv(xin, p["expand"], 2, 1, "expand.conv")[0])  # [B, W]
     w3 = shape("frame_w", [B, 1, width])
-    w2 = shape("row_w", [B, width])
+    w2 = None if causal else shape("row_w", [B, width])  # the centred blocks only (an unused initializer warns at load)
     for i, (dc, pc) in enumerate(p["blocks"]):
         d = int(dc["d"])
         h3 = node("Reshape", [h, w3])
