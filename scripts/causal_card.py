@@ -51,7 +51,7 @@ def with_section(card: str, text: str) -> str:
     lines = card.splitlines(keepends=True)
     start = next((i for i, ln in enumerate(lines) if ln.strip() == HEADING), None)
     if start is None:
-        at = next(i for i, ln in enumerate(lines) if ln.startswith("## Training"))
+        at = next(i for i, ln in enumerate(lines) if ln.strip() == "## Training")
         return "".join(lines[:at]) + text + "\n" + "".join(lines[at:])
     end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
     return "".join(lines[:start]) + text + "\n" + "".join(lines[end:])
