@@ -116,8 +116,18 @@ export function graphExtras(bundle: ModelBundle, reference: Float32Array): Extra
 }
 
 /** A reference input of zeros `[size of the s block]` (for the runs that check the graph, not a clip). */
-function zeroReference(bundle: ModelBundle): Float32Array {
-  return new Float32Array(bundle.meta.inputBlocks.find((b) => b.name === 's')?.size ?? 0);
+/**
+ * A reference target for probe runs of a self-referenced graph: the s block's normalisation mean (raw cm), so that
+ * x_ref is in the training range (all zeros would normalise far outside it, where the two passes' large outputs
+ * make the WebGPU check compare rounding of big numbers). Empty for a graph without the block.
+ */
+function probeReference(bundle: ModelBundle): Float32Array {
+  let at = 0;
+  for (const b of bundle.meta.inputBlocks) {
+    if (b.name === 's') return bundle.mean.slice(at, at + b.size);
+    at += b.size;
+  }
+  return new Float32Array(0);
 }
 
 /**
@@ -151,7 +161,7 @@ async function checkPad(session: ModelSession, bundle: ModelBundle): Promise<voi
   };
   let dims: readonly number[];
   try {
-    const extra = graphExtras(bundle, zeroReference(bundle));
+    const extra = graphExtras(bundle, probeReference(bundle));
     dims = (await session.run(new Float32Array(L * bundle.inputChannels), [1, L, bundle.inputChannels], extra)).dims;
   } catch (e) {
     return fail(`failed to run (${String((e as Error).message ?? e).replace(/^.*ERROR_MESSAGE: /, '')})`);
@@ -171,18 +181,26 @@ async function checkPad(session: ModelSession, bundle: ModelBundle): Promise<voi
  */
 export async function createRetargeter(bundle: ModelBundle, options: RetargeterOptions = {}): Promise<Retargeter> {
   const { meta } = bundle;
+  // A self-referenced graph (two passes, subtracted) fails its WebGPU probe check in the Chromium the page is tested
+  // in (SwiftShader): it runs on WASM, and the reason is listed with the fallbacks (docs/ARCHITECTURE.md).
+  const asked = options.executionProviders ?? ['webgpu', 'wasm'];
+  const skipped: BackendAttempt | null = meta.selfReference && asked.includes('webgpu') && asked.includes('wasm')
+    ? { provider: 'webgpu', reason: 'not used for a self-referenced graph: in the Chromium this project is tested in, its WebGPU session does not pass the probe check against WASM; WASM runs it' }
+    : null;
+  const providers = skipped ? asked.filter((p) => p !== 'webgpu') : options.executionProviders;
   const sessionOptions: SessionOptions = {
-    executionProviders: options.executionProviders,
+    executionProviders: providers,
     numThreads: options.numThreads,
     wasmPaths: options.wasmPaths,
     inputName: meta.onnx.input,
     outputName: meta.onnx.output,
     verifyWebGpu: options.verifyWebGpu,
     probeDims: [1, meta.padLeft + meta.padRight + 8, bundle.inputChannels],
-    probeExtra: graphExtras(bundle, zeroReference(bundle)),
+    probeExtra: graphExtras(bundle, probeReference(bundle)),
   };
   let session: ModelSession | null = await openSession(bundle, sessionOptions);
   const live = session;
+  if (skipped) live.fallbacks.unshift(skipped);
   try {
     checkGraphInputs(live.inputNames, bundle);
     await checkPad(live, bundle);

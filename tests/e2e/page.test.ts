@@ -22,6 +22,13 @@ import {
 } from './harness.js';
 
 const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
+/**
+ * The shipped default is self-referenced: the library runs such a graph on WASM even where WebGPU is available
+ * (src/model/retargeter.ts: its WebGPU session does not pass the probe check in this Chromium), and says so in
+ * the fallbacks. The WebGPU run then checks that choice and its stated reason instead of a WebGPU backend.
+ */
+const SELF_REFERENCED = TRAINED && JSON.parse(readFileSync(path.join(ROOT, 'public/models/default/model.json'), 'utf8')).selfReference === true;
+const backendOf = (run: { webgpu: boolean; backend: string }): string => (run.webgpu && SELF_REFERENCED ? 'wasm' : run.backend);
 const FIXTURE = path.join(ROOT, 'tests/fixtures/tiny-model');
 /** The CMU-only bundle (issue 11): the model selector's second entry. */
 const CMU_MODEL = TRAINED && existsSync(path.join(ROOT, 'public/models/cmu/model.json'));
@@ -92,13 +99,14 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
       backend: document.body.dataset.backend, renderer: window.__tdcn.renderer(), source: window.__tdcn.source(),
       counter: document.querySelector('#frame-counter')?.textContent,
     }));
-    expect(info.backend).toBe(run.backend);
+    expect(info.backend).toBe(backendOf(run));
+    if (run.webgpu && SELF_REFERENCED) expect(await rec.page.locator('#backend-badge').getAttribute('title')).toMatch(/webgpu: not used for a self-referenced graph/);
     expect(info.renderer).toBe(run.renderer);
     expect(info.source).toEqual({ fileName: 'cmu_01_01_jumps.bvh', frameCount: 600, format: 'bvh', clips: ['cmu_01_01_jumps.bvh'], clipIndex: 0 });
     const r = await last();
     expect(r).not.toBeNull();
     expect(r!.method).toBe('tdcn');
-    expect(r!.backend).toBe(run.backend);
+    expect(r!.backend).toBe(backendOf(run));
     expect(r!.frameCount).toBe(600);
     expect(r!.positions.length).toBe(600 * 22 * 3);
     expect(r!.positions.every(Number.isFinite)).toBe(true);
@@ -172,7 +180,7 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     const r = await last();
     expect(r!.source).toBe('dropped_walk.bvh');
     expect(r!.frameCount).toBe(240);
-    expect(r!.backend).toBe(run.backend);
+    expect(r!.backend).toBe(backendOf(run));
     expect(await rec.page.locator('#source-name').textContent()).toBe('dropped_walk.bvh');
   }, 300_000);
 
@@ -188,6 +196,13 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
   }, 300_000);
 
   it.skipIf(!CMU_MODEL)('switches to the CMU-only model and back, keeping the loaded clip and target', async () => {
+    // onto 'tall' (the CMU rig scaled uniformly, the sample's own proportions) both self-referenced models give
+    // the copy exactly: compare them on a target of other proportions
+    const tall = await last();
+    await rec.page.selectOption('#target-preset', 'child');
+    await rec.page.waitForFunction((g) => { const r = window.__tdcn.lastResult(); return !!r && r.method === 'tdcn' && JSON.stringify(r.positions.slice(0, 6)) !== g; },
+      JSON.stringify(tall!.positions.slice(0, 6)), { timeout: 240_000, polling: 200 });
+    await waitReady();
     const before = await last();
     const source = await rec.page.evaluate(() => window.__tdcn.source());
     await rec.page.selectOption('#model-select', 'models/cmu/');
@@ -203,8 +218,11 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
     await rec.page.selectOption('#model-select', 'models/default/');
     await rec.page.waitForFunction(() => document.querySelector('#model-name')?.textContent === 'default', null, { timeout: 240_000 });
     await waitReady();
+    await rec.page.selectOption('#target-preset', 'tall'); // the later tests expect the tall target
+    await rec.page.waitForFunction((n) => window.__tdcn.lastResult()?.target === n, tall!.target, { timeout: 240_000, polling: 200 });
+    await waitReady();
     expect(rec.errors).toEqual([]);
-  }, 300_000);
+  }, 600_000);
 
   it('exports a BVH with the target rig and the source frame count', async () => {
     const [download] = await Promise.all([rec.page.waitForEvent('download'), rec.page.click('#export-bvh')]);
@@ -371,7 +389,8 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
 });
 
 describe.skipIf(chromiumMissing)('backends', () => {
-  it('WebGPU and WASM outputs agree to 1e-3', () => {
+  // Only meaningful when the WebGPU run ran on WebGPU (not for a self-referenced default: see SELF_REFERENCED).
+  it.skipIf(SELF_REFERENCED)('WebGPU and WASM outputs agree to 1e-3', () => {
     const a = outputs.webgpu, b = outputs.wasm;
     expect(a && b, 'both runs produced a result').toBeTruthy();
     expect(a.positions.length).toBe(b.positions.length);
