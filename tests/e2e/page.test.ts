@@ -25,7 +25,7 @@ const TRAINED = existsSync(path.join(ROOT, 'public/models/default/model.json'));
 /**
  * The shipped default is self-referenced: the library runs such a graph on WASM even where WebGPU is available
  * (src/model/retargeter.ts: its WebGPU session does not pass the probe check in this Chromium), and says so in
- * the fallbacks. The WebGPU run then checks that choice and its stated reason instead of a WebGPU backend.
+ * the fallbacks (tests/selfref-backend.test.ts). The WebGPU run then checks that choice instead of a WebGPU backend.
  */
 const SELF_REFERENCED = TRAINED && JSON.parse(readFileSync(path.join(ROOT, 'public/models/default/model.json'), 'utf8')).selfReference === true;
 const backendOf = (run: { webgpu: boolean; backend: string }): string => (run.webgpu && SELF_REFERENCED ? 'wasm' : run.backend);
@@ -100,7 +100,6 @@ describe.skipIf(chromiumMissing).each(runs)('page ($name)', (run) => {
       counter: document.querySelector('#frame-counter')?.textContent,
     }));
     expect(info.backend).toBe(backendOf(run));
-    if (run.webgpu && SELF_REFERENCED) expect(await rec.page.locator('#backend-badge').getAttribute('title')).toMatch(/webgpu: not used for a self-referenced graph/);
     expect(info.renderer).toBe(run.renderer);
     expect(info.source).toEqual({ fileName: 'cmu_01_01_jumps.bvh', frameCount: 600, format: 'bvh', clips: ['cmu_01_01_jumps.bvh'], clipIndex: 0 });
     const r = await last();
